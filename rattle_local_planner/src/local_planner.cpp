@@ -35,8 +35,16 @@ struct LocalPlanner::WarmStart {
   Eigen::VectorXd w, zl, zu, lambda;
 };
 
+/// Two Ipopt applications, one per start kind: the NLP scaling method is fixed when Ipopt builds
+/// its objects, and the cold and warm starts use different ones. Each keeps its last NLP so that
+/// a problem with the same layout is re-solved with ReOptimizeTNLP and the same structure: the
+/// sparse solver's symbolic analysis (about 9 ms) is then done once, not per plan.
 struct LocalPlanner::Solver {
-  Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
+  struct Slot {
+    Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
+    Ipopt::SmartPtr<PlannerNlp> nlp;
+  };
+  Slot cold, warm;
 };
 
 namespace {
@@ -57,8 +65,10 @@ Vec3 initialNormal(const model::Ellipsoid& e, const Vec3& p) {
 
 /// Saturated PD wrench towards a reference state (cold-start guess only).
 Input trackingInput(const State& x, const State& ref, const Theta& theta, const Vec3& f_max, const Vec3& tau_max) {
-  constexpr double kP = 0.05;  // 1/s^2: natural frequency about 0.22 rad/s
-  constexpr double kD = 0.45;  // 1/s: about critical damping
+  // Measured on the bench's cold starts (with the excitation below): 0.2 / 0.9 -> 38 iterations
+  // median, against 41 with 0.05 / 0.45 and 42-44 with stiffer gains.
+  constexpr double kP = 0.2;  // 1/s^2: natural frequency about 0.45 rad/s
+  constexpr double kD = 0.9;  // 1/s: critical damping
   const Eigen::Quaterniond q = model::quatFromState(x);
   const Vec3 a_world = kP * (ref.segment<3>(model::kPos) - x.segment<3>(model::kPos)) +
                        kD * (ref.segment<3>(model::kVel) - x.segment<3>(model::kVel));
@@ -77,20 +87,39 @@ LocalPlanner::LocalPlanner(const LocalPlannerSettings& settings) : settings_(set
   if (settings_.horizon_steps < 2 || !(settings_.dt_s > 0.0)) {
     throw std::invalid_argument("LocalPlanner: horizon_steps must be >= 2 and dt > 0");
   }
-  auto& app = solver_->app;
-  app = IpoptApplicationFactory();
-  auto opt = app->Options();
-  opt->SetIntegerValue("print_level", settings_.print_level);
-  opt->SetStringValue("sb", "yes");
-  opt->SetNumericValue("tol", settings_.tolerance);
-  opt->SetNumericValue("constr_viol_tol", settings_.constraint_tolerance);
-  opt->SetNumericValue("acceptable_tol", 100.0 * settings_.tolerance);
-  opt->SetIntegerValue("max_iter", settings_.max_iterations);
-  opt->SetStringValue("mu_strategy", "adaptive");
-  opt->SetStringValue("linear_solver", "mumps");
-  opt->SetStringValue("hessian_approximation", settings_.exact_hessian ? "exact" : "limited-memory");
-  if (app->Initialize() != Ipopt::Solve_Succeeded) {
-    throw std::invalid_argument("LocalPlanner: Ipopt failed to initialise");
+  for (bool warm : {false, true}) {
+    auto& app = warm ? solver_->warm.app : solver_->cold.app;
+    app = IpoptApplicationFactory();
+    auto opt = app->Options();
+    opt->SetIntegerValue("print_level", settings_.print_level);
+    opt->SetStringValue("sb", "yes");
+    opt->SetNumericValue("tol", settings_.tolerance);
+    opt->SetNumericValue("constr_viol_tol", settings_.constraint_tolerance);
+    opt->SetNumericValue("acceptable_tol", 100.0 * settings_.tolerance);
+    opt->SetIntegerValue("max_iter", settings_.max_iterations);
+    opt->SetStringValue("mu_strategy", "adaptive");
+    opt->SetStringValue("linear_solver", "mumps");
+    opt->SetStringValue("hessian_approximation", settings_.exact_hessian ? "exact" : "limited-memory");
+    if (warm) {
+      opt->SetStringValue("warm_start_init_point", "yes");
+      opt->SetNumericValue("warm_start_bound_push", 1e-6);
+      opt->SetNumericValue("warm_start_slack_bound_push", 1e-6);
+      opt->SetNumericValue("warm_start_mult_bound_push", 1e-6);
+      opt->SetNumericValue("mu_init", 1e-5);
+      // Warm: Ipopt's gradient-based scaling. Measured on the bench's warm chains: 8 iterations
+      // median, 40/40 converged, against 11 and 39/40 with the range scaling used for cold starts.
+      opt->SetStringValue("nlp_scaling_method", "gradient-based");
+    } else {
+      opt->SetStringValue("warm_start_init_point", "no");
+      opt->SetNumericValue("mu_init", 0.1);
+      // Cold: variables scaled by their ranges (PlannerNlp::get_scaling_parameters). Measured on the
+      // bench's cold starts: 64 iterations median, 12/12 converged, against ~200 and 10/12 with the
+      // gradient-based default.
+      opt->SetStringValue("nlp_scaling_method", "user-scaling");
+    }
+    if (app->Initialize() != Ipopt::Solve_Succeeded) {
+      throw std::invalid_argument("LocalPlanner: Ipopt failed to initialise");
+    }
   }
 }
 
@@ -190,20 +219,28 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
   p.force_max = settings_.force_max_body;
   p.torque_max = settings_.torque_max_body;
 
-  Ipopt::SmartPtr<PlannerNlp> nlp = new PlannerNlp(p);
-  const int nobs = nlp->numObstacles();
-  const int nvar = nlp->numVariables();
+  const int nobs = static_cast<int>(p.obstacles.size());
   const int B = PlannerNlp::kBlock;
-
-  // ---- starting point: the previous solution shifted, or the reference
-  Eigen::VectorXd& w = nlp->start;
   int shift = -1;
-  if (settings_.warm_start && warm_ && warm_->num_obstacles == nobs && warm_->w.size() == nvar) {
+  if (settings_.warm_start && warm_ && warm_->num_obstacles == nobs && warm_->zl.size() == warm_->w.size()) {
     shift = static_cast<int>(std::lround((req.t0_s - warm_->t0_s) / dt));
     // With little overlap left (e.g. the periodic replan after T_l = N dt) the shifted solution
     // and its multipliers are a worse start than the cold guess.
     if (shift < 0 || 2 * shift > N) shift = -1;
   }
+  Solver::Slot& slot = shift >= 0 ? solver_->warm : solver_->cold;
+  const bool reuse = Ipopt::IsValid(slot.nlp) && slot.nlp->sameLayout(p);
+  if (reuse) {
+    slot.nlp->setProblem(p);
+  } else {
+    slot.nlp = new PlannerNlp(p);
+  }
+  PlannerNlp* nlp = Ipopt::GetRawPtr(slot.nlp);
+  const int nvar = nlp->numVariables();
+  if (shift >= 0 && warm_->w.size() != nvar) shift = -1;
+
+  // ---- starting point: the previous solution shifted, or the reference
+  Eigen::VectorXd& w = nlp->start;
   for (int k = 0; k <= N; ++k) {
     const int b = nlp->blockIndex(k);
     if (shift >= 0 && k + shift <= N) {
@@ -217,23 +254,35 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
     }
     if (k + shift >= N) w.segment<6>(b + PlannerNlp::kU).setZero();
   }
-  {  // Roll the dynamics out from the actual state so that the guess satisfies them: with the
-     // shifted inputs (warm), or a saturated PD tracker where there are none (cold, tail).
+  // Roll the dynamics out from the actual state so that the guess satisfies them: with the
+  // shifted inputs (warm), or a saturated PD tracker where there are none (cold, tail), plus an
+  // excitation (cold only): forces alternating in sign every step (mass information) and
+  // torques oscillating with period `period_s` (inertia information). Sensitivities and the
+  // Fisher total follow from the rolled-out guess.
+  const Eigen::VectorXd w_shifted = w;
+  auto roll = [&](double force_amp, double torque_amp, double period_s, bool envelope) {
+    w = w_shifted;
     State xk = p.x0;
+    const Vec3 dir = Vec3::Ones() / std::sqrt(3.0);
     for (int k = 0; k <= N; ++k) {
       w.segment<13>(nlp->blockIndex(k)) = xk;
       if (k == N) break;
       Input uk = w.segment<6>(nlp->blockIndex(k) + PlannerNlp::kU);
       if (shift < 0 || k + shift >= N) {
         uk = trackingInput(xk, p.reference[static_cast<size_t>(k + 1)], p.theta, p.force_max, p.torque_max);
+        if (shift < 0) {
+          const double env = envelope ? std::sin(M_PI * (k + 0.5) / N) : 1.0;
+          const double sgn = ((k % 2 == 0) ? 1.0 : -1.0) * env;
+          const double ph = env * std::sin(2.0 * M_PI * (k + 0.5) * dt / period_s);
+          uk.head<3>() = (uk.head<3>() + sgn * force_amp * dir).cwiseMax(-p.force_max).cwiseMin(p.force_max);
+          uk.tail<3>() = (uk.tail<3>() + ph * torque_amp * Vec3::Ones()).cwiseMax(-p.torque_max).cwiseMin(p.torque_max);
+        }
       }
       w.segment<6>(nlp->blockIndex(k) + PlannerNlp::kU) = uk;
       xk = model::rk4Step(xk, uk, p.theta, dt);
     }
-  }
-  w.segment<13>(0) = p.x0;
-  w.segment<6>(nlp->blockIndex(N) + PlannerNlp::kU).setZero();
-  {  // sensitivities and Fisher entries consistent with the guess
+    w.segment<13>(0) = p.x0;
+    w.segment<6>(nlp->blockIndex(N) + PlannerNlp::kU).setZero();
     const double inertia[3] = {p.theta(1), p.theta(2), p.theta(3)};
     w.segment<9>(PlannerNlp::kS).setZero();
     for (int k = 0; k < N; ++k) {
@@ -246,14 +295,45 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
       for (int i = 0; i < 9; ++i) w(nlp->blockIndex(k + 1) + PlannerNlp::kS + i) = o[3 + i];
     }
     std::vector<double> c(static_cast<size_t>(nlp->numConstraints()));
-    for (int k = 0; k <= N; ++k) w.segment<kNf>(nlp->blockIndex(k) + PlannerNlp::kA).setZero();
+    w.segment<kNf>(nlp->fisherIndex()).setZero();
     nlp->constraints(w.data(), c.data());
-    for (int k = 0; k < N; ++k) {
-      for (int q = 0; q < kNf; ++q) {
-        w(nlp->blockIndex(k + 1) + PlannerNlp::kA + q) =
-            w(nlp->blockIndex(k) + PlannerNlp::kA + q) - c[static_cast<size_t>(nlp->fisherRow(k) + q)];
+    for (int q = 0; q < kNf; ++q) w(nlp->fisherIndex() + q) = -c[static_cast<size_t>(nlp->fisherRow() + q)];
+    // Merit of the guess: the objective plus a penalty on exceeded velocity and rate bounds.
+    double pen = 0.0;
+    for (int k = 1; k <= N; ++k) {
+      const int b = nlp->blockIndex(k);
+      for (int i = 0; i < 3; ++i) {
+        pen += std::pow(std::max(0.0, std::abs(w(b + model::kVel + i)) - p.velocity_max(i)) / p.velocity_max(i), 2);
+        pen += std::pow(std::max(0.0, std::abs(w(b + model::kOmega + i)) - p.omega_max(i)) / p.omega_max(i), 2);
       }
     }
+    return nlp->objective(w.data()) + 1e3 * pen;
+  };
+  if (shift < 0) {
+    // Cold start: choose the excitation by coordinate search on the merit (about 80 roll-outs,
+    // 3 ms). Measured on the bench's 12 cold starts: 38 iterations median and 66 at most, against
+    // 64 and 363 from the bare tracking guess.
+    const double fm = p.force_max.minCoeff(), tm = p.torque_max.minCoeff();
+    double bf = 0.0, bt = 0.0, bp = 2.4;
+    bool be = false;
+    double best = roll(0.0, 0.0, bp, be);
+    for (int pass = 0; pass < 2; ++pass) {
+      for (bool e : {false, true}) {
+        for (double af : {0.0, 0.25, 0.5, 0.75, 1.0}) {
+          const double v = roll(af * fm, bt, bp, e);
+          if (v < best) { best = v; bf = af * fm; be = e; }
+        }
+      }
+      for (double at : {0.0, 0.05, 0.1, 0.2, 0.35, 0.5}) {
+        for (double per : {1.2, 1.8, 2.4, 3.6, 4.8}) {
+          const double v = roll(bf, at * tm, per, be);
+          if (v < best) { best = v; bt = at * tm; bp = per; }
+        }
+      }
+    }
+    roll(bf, bt, bp, be);
+  } else {
+    roll(0.0, 0.0, 1.0, false);
   }
   for (int k = 1; k <= N; ++k) {
     const Vec3 pk = w.segment<3>(nlp->blockIndex(k));
@@ -261,8 +341,7 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
       w.segment<3>(nlp->normalIndex(k, j)) = initialNormal(req.world.obstacles[static_cast<size_t>(j)], pk);
     }
   }
-  auto opt = solver_->app->Options();
-  if (shift >= 0 && warm_->zl.size() == nvar) {
+  if (shift >= 0) {
     const int m = nlp->numConstraints();
     nlp->start_zl = Eigen::VectorXd::Constant(nvar, 1e-6);
     nlp->start_zu = Eigen::VectorXd::Constant(nvar, 1e-6);
@@ -272,10 +351,6 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
       nlp->start_zu.segment(nlp->blockIndex(k), B) = warm_->zu.segment(nlp->blockIndex(k + shift), B);
       constexpr int R = PlannerNlp::kRowsPerStage;
       if (k + shift < N) nlp->start_lambda.segment(R * k, R) = warm_->lambda.segment(R * (k + shift), R);
-      // At a solution the accumulation multipliers are equal along the horizon: extend the last one.
-      if (k + shift >= N && k < N) {
-        nlp->start_lambda.segment<kNf>(nlp->fisherRow(k)) = warm_->lambda.segment<kNf>(nlp->fisherRow(N - 1));
-      }
       if (k >= 1) {
         for (int j = 0; j < nobs; ++j) {
           nlp->start_zl.segment<3>(nlp->normalIndex(k, j)) = warm_->zl.segment<3>(nlp->normalIndex(k + shift, j));
@@ -286,30 +361,20 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
         }
       }
     }
+    // The Fisher total and its definition rows carry over as they are.
+    nlp->start_zl.segment<kNf>(nlp->fisherIndex()) = warm_->zl.segment<kNf>(nlp->fisherIndex());
+    nlp->start_zu.segment<kNf>(nlp->fisherIndex()) = warm_->zu.segment<kNf>(nlp->fisherIndex());
+    nlp->start_lambda.segment<kNf>(nlp->fisherRow()) = warm_->lambda.segment<kNf>(nlp->fisherRow());
     nlp->start_has_multipliers = true;
-    opt->SetStringValue("warm_start_init_point", "yes");
-    opt->SetNumericValue("warm_start_bound_push", 1e-6);
-    opt->SetNumericValue("warm_start_slack_bound_push", 1e-6);
-    opt->SetNumericValue("warm_start_mult_bound_push", 1e-6);
-    opt->SetNumericValue("mu_init", 1e-5);
-    // Warm: Ipopt's gradient-based scaling. Measured on the bench's warm chains: 8 iterations
-    // median, 40/40 converged, against 11 and 39/40 with the range scaling used for cold starts.
-    opt->SetStringValue("nlp_scaling_method", "gradient-based");
     out.warm_started = true;
-  } else {
-    opt->SetStringValue("warm_start_init_point", "no");
-    opt->SetNumericValue("mu_init", 0.1);
-    // Cold: variables scaled by their ranges (PlannerNlp::get_scaling_parameters). Measured on the
-    // bench's cold starts: 64 iterations median, 12/12 converged, against ~200 and 10/12 with the
-    // gradient-based default.
-    opt->SetStringValue("nlp_scaling_method", "user-scaling");
   }
   const auto deadline = t_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                       std::chrono::duration<double>(settings_.wall_time_budget_s));
   // ---- solve
   nlp->feasibility_tolerance = std::max(10.0 * settings_.constraint_tolerance, 1e-6);
   nlp->deadline = deadline;
-  const Ipopt::ApplicationReturnStatus rs = solver_->app->OptimizeTNLP(nlp);
+  slot.app->Options()->SetStringValue("warm_start_same_structure", reuse ? "yes" : "no");
+  const Ipopt::ApplicationReturnStatus rs = reuse ? slot.app->ReOptimizeTNLP(slot.nlp) : slot.app->OptimizeTNLP(slot.nlp);
   const auto& oc = nlp->outcome;
   out.iterations = oc.iterations;
   out.kkt_error = oc.kkt_error;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include <coin/IpIpoptCalculatedQuantities.hpp>
 #include <coin/IpIpoptData.hpp>
@@ -36,10 +37,8 @@ void sensitivityStep(const double* block, const double* inertia, double dt, Dual
 
 PlannerNlp::PlannerNlp(const NlpProblem& p) : p_(p) {
   nobs_ = static_cast<int>(p_.obstacles.size());
-  n_ = (p_.N + 1) * kBlock + 3 * p_.N * nobs_;
-  m_ = kRowsPerStage * p_.N + 2 * p_.N * nobs_;
-  inv_mass_ = 1.0 / p_.theta(0);
-  for (int i = 0; i < 3; ++i) inertia_[i] = p_.theta(1 + i);
+  n_ = (p_.N + 1) * kBlock + kNf + 3 * p_.N * nobs_;
+  m_ = kRowsPerStage * p_.N + kNf + 2 * p_.N * nobs_;
   nnz_jac_ = jacobian(nullptr, nullptr, nullptr, nullptr);
   nnz_h_ = hessian(nullptr, 0.0, nullptr, nullptr, nullptr, nullptr);
   scratch_c_.resize(static_cast<size_t>(m_));
@@ -47,9 +46,25 @@ PlannerNlp::PlannerNlp(const NlpProblem& p) : p_(p) {
   scratch_gu_.resize(static_cast<size_t>(m_));
   scratch_xl_.resize(static_cast<size_t>(n_));
   scratch_xu_.resize(static_cast<size_t>(n_));
+  setProblem(p);
+}
+
+bool PlannerNlp::sameLayout(const NlpProblem& p) const {
+  return p.N == p_.N && static_cast<int>(p.obstacles.size()) == nobs_;
+}
+
+void PlannerNlp::setProblem(const NlpProblem& p) {
+  if (!sameLayout(p)) throw std::invalid_argument("PlannerNlp::setProblem: different layout");
+  p_ = p;
+  inv_mass_ = 1.0 / p_.theta(0);
+  for (int i = 0; i < 3; ++i) inertia_[i] = p_.theta(1 + i);
   constraintBounds(scratch_gl_.data(), scratch_gu_.data());
   variableBounds(scratch_xl_.data(), scratch_xu_.data());
   start = Eigen::VectorXd::Zero(n_);
+  start_has_multipliers = false;
+  outcome = Outcome();
+  have_last_jac_w_ = false;
+  deadline = std::chrono::steady_clock::time_point::max();
 }
 
 FisherVec PlannerNlp::fisherIncrement(const double* w, int k) const {
@@ -116,9 +131,10 @@ void PlannerNlp::constraints(const double* w, double* c) const {
     double out[12];
     rk4Sensitivity(z, tau, inertia_, p_.dt, out);
     for (int i = 0; i < 9; ++i) c[row + 13 + i] = w[bn + kS + i] - out[3 + i];
-    const FisherVec dF = fisherIncrement(w, k);
-    for (int q = 0; q < kNf; ++q) c[row + 22 + q] = w[bn + kA + q] - w[b + kA + q] - dF(q) / p_.fisher_scale(q);
   }
+  FisherVec total = FisherVec::Zero();
+  for (int k = 0; k < p_.N; ++k) total += fisherIncrement(w, k);
+  for (int q = 0; q < kNf; ++q) c[fisherRow() + q] = w[fisherIndex() + q] - total(q) / p_.fisher_scale(q);
   for (int k = 1; k <= p_.N; ++k) {
     const Vec3 r = Eigen::Map<const Vec3>(w + blockIndex(k));
     for (int j = 0; j < nobs_; ++j) {
@@ -167,22 +183,26 @@ int PlannerNlp::jacobian(const double* w, int* rows, int* cols, double* values) 
       put(r, bn + kS + i, 1.0);
       for (int j = 0; j < 15; ++j) put(r, b + kPsiMap[j], -g(j));
     }
-    // Fisher accumulation rows.
-    const int rf = row + 22;
-    put(rf, bn + kA, 1.0);
-    put(rf, b + kA, -1.0);
+  }
+  // Fisher definition rows: f_q - sum_k dF_k,q / s_q (dense border).
+  const int rf = fisherRow();
+  const int fi = fisherIndex();
+  put(rf, fi, 1.0);
+  for (int k = 0; k < p_.N; ++k) {
+    const int b = blockIndex(k);
     for (int j = 0; j < 3; ++j) {
       put(rf, b + kU + j, values ? -2.0 * p_.fisher_model.c_mass * w[b + kU + j] / p_.fisher_scale(0) : 0.0);
     }
-    const int s0 = bn + kS;
-    for (int q = 1; q < kNf; ++q) {
-      int a, bb;
-      fisherEntry(q, &a, &bb);
-      const int ia = a - 1;
-      const int ib = bb - 1;
-      const double c = p_.fisher_model.c_omega / p_.fisher_scale(q);
-      put(rf + q, bn + kA + q, 1.0);
-      put(rf + q, b + kA + q, -1.0);
+  }
+  for (int q = 1; q < kNf; ++q) {
+    int a, bb;
+    fisherEntry(q, &a, &bb);
+    const int ia = a - 1;
+    const int ib = bb - 1;
+    const double c = p_.fisher_model.c_omega / p_.fisher_scale(q);
+    put(rf + q, fi + q, 1.0);
+    for (int k = 1; k <= p_.N; ++k) {
+      const int s0 = blockIndex(k) + kS;
       for (int r = 0; r < 3; ++r) {
         if (ia == ib) {
           put(rf + q, s0 + 3 * r + ia, values ? -2.0 * c * w[s0 + 3 * r + ia] : 0.0);
@@ -227,7 +247,7 @@ int PlannerNlp::hessian(const double* w, double sigma, const double* lambda, int
     }
     ++idx;
   };
-  constexpr int kStage = kA;  // x, S, u: the part of a block with curvature
+  constexpr int kStage = kBlock;  // x, S, u
   Eigen::Matrix<double, kStage, kStage> H;
   for (int k = 0; k <= p_.N; ++k) {
     const int b = blockIndex(k);
@@ -291,7 +311,7 @@ int PlannerNlp::hessian(const double* w, double sigma, const double* lambda, int
           }
         }
         // Mass information definition.
-        const double cm = -lambda[fisherRow(k)] / p_.fisher_scale(0) * 2.0 * p_.fisher_model.c_mass;
+        const double cm = -lambda[fisherRow()] / p_.fisher_scale(0) * 2.0 * p_.fisher_model.c_mass;
         for (int i = 0; i < 3; ++i) H(kU + i, kU + i) += cm;
       }
       if (k >= 1) {
@@ -300,7 +320,7 @@ int PlannerNlp::hessian(const double* w, double sigma, const double* lambda, int
           fisherEntry(q, &a, &bb);
           const int ia = a - 1;
           const int ib = bb - 1;
-          const double coef = -lambda[fisherRow(k - 1) + q] / p_.fisher_scale(q) * p_.fisher_model.c_omega;
+          const double coef = -lambda[fisherRow() + q] / p_.fisher_scale(q) * p_.fisher_model.c_omega;
           for (int r = 0; r < 3; ++r) {
             const int i1 = kS + 3 * r + ia;
             const int i2 = kS + 3 * r + ib;
@@ -380,8 +400,7 @@ void PlannerNlp::variableBounds(double* lo, double* hi) const {
       hi[b + kU + 3 + i] = last ? 0.0 : p_.torque_max(i);
     }
   }
-  // Running Fisher sums start at zero; the total's diagonal entries are non-negative.
-  for (int q = 0; q < kNf; ++q) lo[kA + q] = hi[kA + q] = 0.0;
+  // The Fisher total's diagonal entries are non-negative.
   for (int q : {0, 1, 4, 6}) lo[fisherIndex() + q] = 0.0;
   for (int i = normalIndex(1, 0); i < n_; ++i) {
     lo[i] = -1.0;
@@ -390,7 +409,7 @@ void PlannerNlp::variableBounds(double* lo, double* hi) const {
 }
 
 void PlannerNlp::constraintBounds(double* lo, double* hi) const {
-  const int rowO = kRowsPerStage * p_.N;
+  const int rowO = fisherRow() + kNf;  // dynamics, sensitivities and the Fisher definition: equalities
   std::fill(lo, lo + rowO, 0.0);
   std::fill(hi, hi + rowO, 0.0);
   for (int r = rowO; r < m_; r += 2) {
@@ -489,6 +508,7 @@ bool PlannerNlp::eval_grad_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::
 
 bool PlannerNlp::eval_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index, Ipopt::Number* g) {
   constraints(x, g);
+
   for (int i = 0; i < m_; ++i)
     if (!std::isfinite(g[i])) return false;
   return true;

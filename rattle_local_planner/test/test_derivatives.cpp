@@ -75,7 +75,7 @@ Eigen::VectorXd randomPoint(const PlannerNlp& nlp, Rng& rng) {
   // Fisher entries: a positive definite scaled matrix.
   Mat4 A = Mat4::Random();
   const Mat4 F = A * A.transpose() + Mat4::Identity();
-  for (int k = 0; k <= N; ++k) w.segment<kNf>(nlp.blockIndex(k) + PlannerNlp::kA) = packFisher(F) * (k + 1.0) / (N + 1.0);
+  w.segment<kNf>(nlp.fisherIndex()) = packFisher(F);
   for (int i = nlp.normalIndex(1, 0); i < nlp.numVariables(); i += 3) w.segment<3>(i) = rng.vec3(1.0).normalized();
   return w;
 }

@@ -3,14 +3,16 @@
 /// The planner's nonlinear program in Ipopt's TNLP form (used by LocalPlanner; public so that the
 /// derivative tests can evaluate it directly).
 ///
-/// Variables: per stage k = 0..N a block [x_k (13), S_k (9), u_k (6), a_k (7)] (x_0, S_0 = 0,
-/// a_0 = 0 and u_N are fixed through equal bounds), where a_k are the running sums of the 7 scaled
-/// Fisher entries (F_p = s_p a_{N,p}); then one separating direction n_kj (3) per stage k = 1..N
-/// and obstacle j. Running sums instead of one global sum keep the KKT matrix banded.
-/// Constraints: per stage k < N the dynamics x_{k+1} - rk4Step(x_k, u_k) = 0 (13), the
-/// sensitivity recursion S_{k+1} - Psi(omega_k, tau_k, S_k) = 0 (9) and the Fisher accumulation
-/// a_{k+1} - a_k - dF_k(u_k, S_{k+1}) / s = 0 (7); per (k, j) the separation
+/// Variables: per stage k = 0..N a block [x_k (13), S_k (9), u_k (6)] (x_0, S_0 = 0 and u_N are
+/// fixed through equal bounds); then the 7 scaled Fisher entries f of the whole plan (F_p = s_p f_p);
+/// then one separating direction n_kj (3) per stage k = 1..N and obstacle j.
+/// Constraints: per stage k < N the dynamics x_{k+1} - rk4Step(x_k, u_k) = 0 (13) and the
+/// sensitivity recursion S_{k+1} - Psi(omega_k, tau_k, S_k) = 0 (9); then the Fisher definition
+/// f - sum_k dF_k(u_k, S_{k+1}) / s = 0 (7 rows, one dense border); per (k, j) the separation
 /// n^T (r_k - c) - sqrt(n^T Q n + eps^2) >= rho and |n|^2 <= 1.
+/// The Fisher total is one border of 7 variables and 7 rows rather than 7 running sums carried in
+/// every stage: the stage coupling (what the sparse factorisation has to eliminate per stage) is
+/// then 22 states instead of 29, which measured about halves the factorisation time.
 #include <chrono>
 #include <vector>
 
@@ -51,22 +53,27 @@ struct NlpProblem {
 
 class PlannerNlp : public Ipopt::TNLP {
  public:
-  static constexpr int kBlock = 35;
+  static constexpr int kBlock = 28;
   static constexpr int kS = 13;  ///< offset of S in a block
   static constexpr int kU = 22;  ///< offset of u in a block
-  static constexpr int kA = 28;  ///< offset of the running Fisher sums in a block
-  static constexpr int kRowsPerStage = 29;
+  static constexpr int kRowsPerStage = 22;
 
   explicit PlannerNlp(const NlpProblem& p);
+  /// True when `p` has the layout of the current problem (same N and number of obstacles), so
+  /// that setProblem() can replace it and Ipopt can reuse the structure.
+  bool sameLayout(const NlpProblem& p) const;
+  /// Replaces the problem data (same layout required); clears the start point and the outcome.
+  void setProblem(const NlpProblem& p);
 
   int numVariables() const { return n_; }
   int numConstraints() const { return m_; }
   int blockIndex(int k) const { return k * kBlock; }
-  /// The scaled Fisher entries of the whole plan: a_N.
-  int fisherIndex() const { return blockIndex(p_.N) + kA; }
-  int normalIndex(int k, int j) const { return (p_.N + 1) * kBlock + ((k - 1) * nobs_ + j) * 3; }
-  int fisherRow(int k) const { return kRowsPerStage * k + 22; }
-  int obstacleRow(int k, int j) const { return kRowsPerStage * p_.N + 2 * ((k - 1) * nobs_ + j); }
+  /// The scaled Fisher entries of the whole plan, f.
+  int fisherIndex() const { return (p_.N + 1) * kBlock; }
+  int normalIndex(int k, int j) const { return fisherIndex() + kNf + ((k - 1) * nobs_ + j) * 3; }
+  /// First of the 7 Fisher definition rows.
+  int fisherRow() const { return kRowsPerStage * p_.N; }
+  int obstacleRow(int k, int j) const { return fisherRow() + kNf + 2 * ((k - 1) * nobs_ + j); }
   int numObstacles() const { return nobs_; }
   const NlpProblem& problem() const { return p_; }
 
