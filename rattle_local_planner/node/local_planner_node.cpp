@@ -1,13 +1,25 @@
 // rattle_local_planner_node: wiring only. Parameters, subscriptions and message conversion; the
 // planning itself is rattle::local_planner::LocalPlanner.
+//
+// Threads: the ROS callbacks (odometry, estimate, obstacles, global plan, replan timer) run in the
+// ros::spin() thread and only validate and store inputs under `mu_`, then post a replan request.
+// One worker thread owns the planner: it takes a snapshot of the newest inputs under `mu_`, solves
+// without holding it, and publishes the plan, its info, markers and the status. Requests posted
+// while a solve is in flight coalesce into one re-plan right after it, with the inputs of that time.
 #include <Eigen/Cholesky>
+#include <chrono>
+#include <condition_variable>
 #include <limits>
+#include <memory>
+#include <mutex>
 #include <nav_msgs/Odometry.h>
 #include <rattle/EllipsoidObstacleArray.h>
 #include <rattle/LocalPlanInfo.h>
 #include <rattle/ParameterEstimate.h>
 #include <rattle/Trajectory.h>
 #include <ros/ros.h>
+#include <string>
+#include <thread>
 #include <visualization_msgs/MarkerArray.h>
 
 #include "rattle/local_planner/local_planner.h"
@@ -28,6 +40,25 @@ using local_planner::ReferenceTrajectory;
 
 constexpr const char* kNodeName = "local_planner";
 constexpr const char* kInfoTopic = names::kLocalPlanInfo;
+constexpr const char* kWhyGlobalPlan = "new global plan";
+
+/// A validated global plan, immutable once stored (shared between the callbacks and the worker).
+struct GlobalPlan {
+  ReferenceTrajectory ref;
+  bool has_attitude{true};
+  rattle::Trajectory msg;
+};
+
+/// The inputs of one solve, copied under the lock when the worker starts it.
+struct Snapshot {
+  std::string why;
+  std::shared_ptr<const GlobalPlan> global;
+  model::State x0{model::State::Zero()};
+  ros::Time stamp;
+  model::Theta theta{model::Theta::Zero()};
+  model::Mat4 covariance{model::Mat4::Identity()};
+  model::World world;
+};
 
 class LocalPlannerNode {
  public:
@@ -48,23 +79,43 @@ class LocalPlannerNode {
       std::exit(2);
     }
     timer_.setDeadline(replan_period_s_);
-    timer_.setSlowdown(msgs::slowdownParam(pnh));
+    // The slow-down is applied here (an interruptible wait in the worker), not by the LoopTimer.
+    slowdown_ = msgs::slowdownParam(pnh);
     world_ = scenario_.world;
     world_.robot_radius = scenario_.robot.collision_radius;
+    world_frame_ = world_.frame_id;
     plan_pub_ = nh.advertise<rattle::Trajectory>(names::kLocalPlan, 2, true);
     info_pub_ = nh.advertise<rattle::LocalPlanInfo>(kInfoTopic, 2, true);
     marker_pub_ = nh.advertise<visualization_msgs::MarkerArray>(names::kLocalPlanMarkers, 2, true);
+    status_.publish(timer_, rattle::NodeStatus::WARN, "waiting", "no global plan yet", 0);
+    worker_ = std::thread(&LocalPlannerNode::workerLoop, this);
     global_sub_ = nh.subscribe(names::kGlobalPlan, 2, &LocalPlannerNode::onGlobalPlan, this);
     estimate_sub_ = nh.subscribe(names::kEstimate, 5, &LocalPlannerNode::onEstimate, this);
     odom_sub_ = nh.subscribe(names::kOdom, 20, &LocalPlannerNode::onOdom, this);
     obstacles_sub_ = nh.subscribe(names::kObstacles, 2, &LocalPlannerNode::onObstacles, this);
-    replan_timer_ = nh.createTimer(ros::Duration(replan_period_s_), [this](const ros::TimerEvent&) { replan("period"); });
-    ROS_INFO("%s: %s; replan every %.1f s", kNodeName, settings_.summary().c_str(), replan_period_s_);
-    status_.publish(timer_, rattle::NodeStatus::WARN, "waiting", "no global plan yet", rejects_.count());
+    replan_timer_ = nh.createTimer(ros::Duration(replan_period_s_), [this](const ros::TimerEvent&) { request("period"); });
+    ROS_INFO("%s: %s; replan every %.1f s (solves on a worker thread)", kNodeName, settings_.summary().c_str(),
+             replan_period_s_);
+  }
+
+  ~LocalPlannerNode() { stop(); }
+
+  /// Stops the worker: a solve in flight finishes (bounded by the wall-clock budget) and is not
+  /// published; a slow-down wait is cut short. Idempotent.
+  void stop() {
+    {
+      std::lock_guard<std::mutex> lk(mu_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    if (worker_.joinable()) worker_.join();
   }
 
  private:
+  // ---- callbacks (spin thread): validate, store under mu_, never wait for the solver ----
+
   void onOdom(const nav_msgs::Odometry& m) {
+    std::lock_guard<std::mutex> lk(mu_);
     if (!msgs::allFinite(m)) return rejects_.reject("odometry", "non-finite value");
     if (m.header.frame_id != world_.frame_id) {
       return rejects_.reject("odometry", "frame '" + m.header.frame_id + "', expected '" + world_.frame_id + "'");
@@ -78,6 +129,7 @@ class LocalPlannerNode {
   }
 
   void onEstimate(const rattle::ParameterEstimate& m) {
+    std::lock_guard<std::mutex> lk(mu_);
     if (!msgs::allFinite(m)) return rejects_.reject("estimate", "non-finite value (NaN estimate)");
     model::Theta th;
     model::Mat4 P;
@@ -95,86 +147,144 @@ class LocalPlannerNode {
   }
 
   void onObstacles(const rattle::EllipsoidObstacleArray& m) {
+    std::vector<model::Ellipsoid> obs = msgs::fromMsg(m);
+    std::lock_guard<std::mutex> lk(mu_);
     if (!m.header.frame_id.empty() && m.header.frame_id != world_.frame_id) {
       return rejects_.reject("obstacles", "frame '" + m.header.frame_id + "', expected '" + world_.frame_id + "'");
     }
-    std::vector<model::Ellipsoid> obs = msgs::fromMsg(m);
     for (const auto& e : obs) {
       if (!e.valid()) return rejects_.reject("obstacles", "obstacle '" + e.id + "': " + e.invalidReason());
     }
-    world_.obstacles = obs;
+    world_.obstacles = std::move(obs);
   }
 
   void onGlobalPlan(const rattle::Trajectory& m) {
-    if (m.points.empty()) return rejects_.reject("global plan", "empty plan");
-    if (!m.header.frame_id.empty() && m.header.frame_id != world_.frame_id) {
-      return rejects_.reject("global plan", "frame '" + m.header.frame_id + "', expected '" + world_.frame_id + "'");
+    // Parsed outside the lock (the frame is fixed after construction), stored under it.
+    if (m.points.empty()) return reject("global plan", "empty plan");
+    if (!m.header.frame_id.empty() && m.header.frame_id != world_frame_) {
+      return reject("global plan", "frame '" + m.header.frame_id + "', expected '" + world_frame_ + "'");
     }
-    ReferenceTrajectory ref;
-    bool has_attitude = true;
+    auto g = std::make_shared<GlobalPlan>();
     for (const auto& p : m.points) {
       const double t = (m.header.stamp + p.time_from_start).toSec();
       const auto& o = p.orientation;
       const double qn = std::sqrt(o.x * o.x + o.y * o.y + o.z * o.z + o.w * o.w);
-      if (!(qn > 0.5)) has_attitude = false;
+      if (!(qn > 0.5)) g->has_attitude = false;
       const Eigen::Quaterniond q = qn > 0.5 ? msgs::fromMsg(o) : Eigen::Quaterniond::Identity();
       const model::State x = model::makeState(msgs::fromMsg(p.position), msgs::fromMsg(p.velocity), q,
                                               msgs::fromMsg(p.angular_velocity));
-      if (!std::isfinite(t) || !x.allFinite()) return rejects_.reject("global plan", "non-finite row");
-      if (!ref.empty() && t <= ref.endTime()) continue;  // repeated time at a segment join: keep the first
-      ref.add(t, x);
+      if (!std::isfinite(t) || !x.allFinite()) return reject("global plan", "non-finite row");
+      if (!g->ref.empty() && t <= g->ref.endTime()) continue;  // repeated time at a segment join: keep the first
+      g->ref.add(t, x);
     }
-    global_ = ref;
-    global_has_attitude_ = has_attitude;
-    global_msg_ = m;
-    have_global_ = true;
-    replan("new global plan");
+    g->msg = m;
+    {
+      std::lock_guard<std::mutex> lk(mu_);
+      global_ = std::move(g);
+    }
+    request(kWhyGlobalPlan);
   }
 
-  void replan(const char* why) {
-    if (!have_global_) return;
-    if (!have_state_ || !have_estimate_) {
-      status_.publish(timer_, rattle::NodeStatus::WARN, "waiting", have_state_ ? "no estimate yet" : "no state yet",
-                      rejects_.count());
-      return;
+  void reject(const std::string& what, const std::string& why) {
+    std::lock_guard<std::mutex> lk(mu_);
+    rejects_.reject(what, why);
+  }
+
+  /// Posts a replan request. A request posted during a solve is served right after it; several
+  /// coalesce into one (a new global plan keeps its reason in the log).
+  void request(const char* why) {
+    {
+      std::lock_guard<std::mutex> lk(mu_);
+      if (!pending_ || pending_why_ != kWhyGlobalPlan) pending_why_ = why;
+      pending_ = true;
     }
+    cv_.notify_all();
+  }
+
+  // ---- worker thread: owns planner_, timer_, status_ and plan_id_ ----
+
+  void workerLoop() {
+    std::unique_lock<std::mutex> lk(mu_);
+    while (true) {
+      cv_.wait(lk, [this] { return stop_ || pending_; });
+      if (stop_) return;
+      pending_ = false;
+      Snapshot snap;
+      snap.why = pending_why_;
+      const uint64_t rejected = rejects_.count();
+      const std::string wait_reason = takeSnapshot(&snap);
+      if (!wait_reason.empty()) {
+        if (wait_reason != "-") {
+          const uint64_t n = rejects_.count();
+          lk.unlock();
+          status_.publish(timer_, rattle::NodeStatus::WARN, "waiting", wait_reason, n);
+          lk.lock();
+        }
+        continue;
+      }
+      lk.unlock();
+      status_.publish(timer_, last_level_, "solving", snap.why, rejected);
+      const auto t0 = std::chrono::steady_clock::now();
+      ReferenceTrajectory ref = snap.global->ref;
+      if (!snap.global->has_attitude) {  // translational plan: hold the current attitude
+        ref.clear();
+        for (size_t i = 0; i < snap.global->ref.size(); ++i) {
+          model::State x = snap.global->ref.states()[i];
+          x.segment<4>(model::kQuat) = snap.x0.segment<4>(model::kQuat);
+          ref.add(snap.global->ref.times()[i], x);
+        }
+      }
+      PlanRequest req;
+      req.t0_s = snap.stamp.toSec();
+      req.x0 = snap.x0;
+      req.theta_hat = snap.theta;
+      req.covariance = snap.covariance;
+      req.reference = &ref;
+      req.world = snap.world;
+      const LocalPlan plan = planner_.plan(req);
+      const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      lk.lock();
+      // Emulated slower computer: the cycle takes slowdown * dt; a stop request cuts the wait short.
+      if (slowdown_ > 1.0) {
+        cv_.wait_for(lk, std::chrono::duration<double>((slowdown_ - 1.0) * dt), [this] { return stop_; });
+      }
+      if (stop_ || !ros::ok()) return;  // shutting down: drop the result
+      const uint64_t n_rejected = rejects_.count();
+      lk.unlock();
+      const double compute_s = timer_.record(slowdown_ * dt);
+      publish(plan, ref, req, *snap.global);
+      const bool ok = local_planner::hasPlan(plan.status);
+      if (!ok) {
+        ROS_WARN("%s: plan (%s) failed: %s (%s); publishing the global plan segment as fallback", kNodeName,
+                 snap.why.c_str(), toString(plan.status), plan.message.c_str());
+      } else {
+        ROS_INFO("%s: plan (%s) %s in %.0f ms, %d iterations, diag F = [%.3g %.3g %.3g %.3g]", kNodeName,
+                 snap.why.c_str(), toString(plan.status), 1e3 * compute_s, plan.iterations, plan.fisher_diag(0),
+                 plan.fisher_diag(1), plan.fisher_diag(2), plan.fisher_diag(3));
+      }
+      last_level_ = ok ? rattle::NodeStatus::OK : rattle::NodeStatus::WARN;
+      status_.publish(timer_, last_level_, ok ? "planning" : "fallback", ok ? "" : toString(plan.status), n_rejected);
+      lk.lock();
+    }
+  }
+
+  /// Copies the newest inputs into *s (mu_ held). Returns "" when a solve can start, "-" when
+  /// there is no global plan yet (nothing to report), else why the node waits.
+  std::string takeSnapshot(Snapshot* s) {
+    if (!global_) return "-";
+    if (!have_state_ || !have_estimate_) return have_state_ ? "no estimate yet" : "no state yet";
     const double age = (ros::Time::now() - state_stamp_).toSec();
     if (age > max_state_age_s_) {
       rejects_.reject("state", "stale odometry (" + std::to_string(age) + " s old), plan skipped");
-      status_.publish(timer_, rattle::NodeStatus::WARN, "waiting", "stale state", rejects_.count());
-      return;
+      return "stale state";
     }
-    timer_.start();
-    ReferenceTrajectory ref = global_;
-    if (!global_has_attitude_) {  // translational plan: hold the current attitude
-      ref.clear();
-      for (size_t i = 0; i < global_.size(); ++i) {
-        model::State x = global_.states()[i];
-        x.segment<4>(model::kQuat) = state_.segment<4>(model::kQuat);
-        ref.add(global_.times()[i], x);
-      }
-    }
-    PlanRequest req;
-    req.t0_s = state_stamp_.toSec();
-    req.x0 = state_;
-    req.theta_hat = theta_;
-    req.covariance = covariance_;
-    req.reference = &ref;
-    req.world = world_;
-    const LocalPlan plan = planner_.plan(req);
-    const double compute_s = timer_.stop();
-    publish(plan, ref, req);
-    const bool ok = local_planner::hasPlan(plan.status);
-    if (!ok) {
-      ROS_WARN("%s: plan (%s) failed: %s (%s); publishing the global plan segment as fallback", kNodeName, why,
-               toString(plan.status), plan.message.c_str());
-    } else {
-      ROS_INFO("%s: plan (%s) %s in %.0f ms, %d iterations, diag F = [%.3g %.3g %.3g %.3g]", kNodeName, why,
-               toString(plan.status), 1e3 * compute_s, plan.iterations, plan.fisher_diag(0), plan.fisher_diag(1),
-               plan.fisher_diag(2), plan.fisher_diag(3));
-    }
-    status_.publish(timer_, ok ? rattle::NodeStatus::OK : rattle::NodeStatus::WARN, ok ? "planning" : "fallback",
-                    ok ? "" : toString(plan.status), rejects_.count());
+    s->global = global_;
+    s->x0 = state_;
+    s->stamp = state_stamp_;
+    s->theta = theta_;
+    s->covariance = covariance_;
+    s->world = world_;
+    return "";
   }
 
   static rattle::TrajectoryPoint point(double t, const model::State& x, const model::Input& u) {
@@ -190,12 +300,12 @@ class LocalPlannerNode {
     return p;
   }
 
-  void publish(const LocalPlan& plan, const ReferenceTrajectory& ref, const PlanRequest& req) {
+  void publish(const LocalPlan& plan, const ReferenceTrajectory& ref, const PlanRequest& req, const GlobalPlan& global) {
     const bool ok = local_planner::hasPlan(plan.status);
     rattle::Trajectory out;
     // A local plan starts at its request time; the fallback starts now (the solve may have taken its budget).
     out.header.stamp = ok ? ros::Time(req.t0_s) : ros::Time::now();
-    out.header.frame_id = world_.frame_id;
+    out.header.frame_id = req.world.frame_id;
     out.source = ok ? "local" : "fallback";
     out.plan_id = ++plan_id_;
     const int N = settings_.horizon_steps;
@@ -222,8 +332,8 @@ class LocalPlannerNode {
       } else {  // the global plan's segment over the same horizon, with its own inputs
         const model::State x = ref.sample(t_fallback + t);
         model::Input u = model::Input::Zero();
-        const double tg = t_fallback + t - global_msg_.header.stamp.toSec();
-        for (const auto& gp : global_msg_.points) {
+        const double tg = t_fallback + t - global.msg.header.stamp.toSec();
+        for (const auto& gp : global.msg.points) {
           if (gp.time_from_start.toSec() <= tg) u << msgs::fromMsg(gp.force_body), msgs::fromMsg(gp.torque_body);
         }
         out.points.push_back(point(t, x, u));
@@ -281,29 +391,41 @@ class LocalPlannerNode {
     return arr;
   }
 
+  // Fixed after construction.
   LocalPlannerSettings settings_;
   model::Scenario scenario_;
-  LocalPlanner planner_;
-  msgs::StatusPublisher status_;
-  msgs::RejectCounter rejects_;
-  model::LoopTimer timer_;
   double replan_period_s_{12.0};
   double max_state_age_s_{1.0};
-  model::World world_;
+  double slowdown_{1.0};
+  std::string world_frame_;
   ros::Publisher plan_pub_, info_pub_, marker_pub_;
   ros::Subscriber global_sub_, estimate_sub_, odom_sub_, obstacles_sub_;
   ros::Timer replan_timer_;
+
+  // Worker thread only (and the constructor, before the worker starts).
+  LocalPlanner planner_;
+  msgs::StatusPublisher status_;
+  model::LoopTimer timer_;
+  uint8_t last_level_{rattle::NodeStatus::OK};
+  uint32_t plan_id_{0};
+
+  // Shared: guarded by mu_.
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool stop_{false};
+  bool pending_{false};
+  std::string pending_why_;
+  msgs::RejectCounter rejects_;
+  model::World world_;
   model::State state_{model::State::Zero()};
   ros::Time state_stamp_;
   bool have_state_{false};
   model::Theta theta_{model::Theta::Zero()};
   model::Mat4 covariance_{model::Mat4::Identity()};
   bool have_estimate_{false};
-  ReferenceTrajectory global_;
-  bool global_has_attitude_{true};
-  rattle::Trajectory global_msg_;
-  bool have_global_{false};
-  uint32_t plan_id_{0};
+  std::shared_ptr<const GlobalPlan> global_;
+
+  std::thread worker_;  // last: started in the constructor body, joined by stop()
 };
 
 }  // namespace
@@ -314,6 +436,7 @@ int main(int argc, char** argv) {
   ros::NodeHandle nh;
   ros::NodeHandle pnh("~");
   rattle::LocalPlannerNode node(nh, pnh);
-  ros::spin();
+  ros::spin();  // returns on Ctrl-C / ros::shutdown()
+  node.stop();  // waits for a solve in flight (at most the wall-clock budget); its result is dropped
   return 0;
 }

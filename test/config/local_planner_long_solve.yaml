@@ -1,0 +1,45 @@
+# Test-only copy of config/local_planner.yaml for test/local_planner_async.test: the tolerances
+# cannot be reached, so every solve runs to its wall-clock budget (the same on any machine) and the
+# test can send inputs while a solve is certainly in flight. Everything else as the flight config.
+# Every field is required; a bad value stops start-up with an error naming this file and the field.
+horizon:
+  steps: 40            # N
+  dt: 0.3              # s (horizon N dt = 12 s)
+weights:               # diagonal Q on the error against the global plan, R on the inputs
+  position: [10.0, 10.0, 10.0]      # 1/m^2
+  velocity: [5.0, 5.0, 5.0]         # 1/(m/s)^2
+  attitude: [1.0, 1.0, 1.0, 1.0]    # on q_world_body - q_ref, (w, x, y, z)
+  omega: [1.0, 1.0, 1.0]            # 1/(rad/s)^2
+  force: [1.0, 1.0, 1.0]            # 1/N^2
+  torque: [1.0, 1.0, 1.0]           # 1/(N m)^2
+  terminal_scale: 10.0              # Q_N = terminal_scale Q
+limits:
+  force_max_body: [0.15, 0.15, 0.15]       # N per axis (RATTLE planning limit)
+  torque_max_body: [0.015, 0.015, 0.015]   # N m per axis
+  velocity_max_world: [0.1, 0.1, 0.1]      # m/s at the nodes
+  omega_max_body: [0.1745, 0.1745, 0.1745] # rad/s at the nodes (nominal flight limit)
+obstacles:
+  inter_sample_margin: true   # add 0.5 dt (|v_max| + 0.5 dt |F_max| / m): clearance holds between nodes too
+  margin: 0.0                 # m, extra clearance beyond the robot radius
+  support_epsilon: 1.0e-3     # m, smoothing of the support function (conservative by at most this)
+information:
+  variant: prior_aware        # prior_aware: Gamma' diag((P^-1 + F)^-1) | plain: Gamma' diag((F + reg)^-1)
+  plain_regularisation: [0.01, 10.0, 10.0, 10.0]   # plain variant only: [1/kg^2, 1/(kg m^2)^2 x3]
+  accel_sigma: 2.236e-3       # m/s^2, the estimator's accelerometer noise (variance 5e-6)
+  omega_sigma: 1.581e-2       # rad/s, the estimator's gyro noise (variance 2.5e-4)
+  measurement_rate_hz: 62.5   # samples per second used by the estimator
+  weighting:                  # CovarWeight (paper, Fig. "algo"); flight values
+    mode: covariance          # none | covariance | fixed
+    alpha: 2.2
+    beta: 5.0
+    variance_floor: [0.03, 1.0e-4, 1.0e-4, 1.0e-4]   # sigma_n on the variances of [m, Ixx, Iyy, Izz]
+    gamma0: [50.0, 20.0, 20.0, 20.0]
+    fixed_gamma: [50.0, 20.0, 20.0, 20.0]            # mode fixed only
+solver:
+  max_iterations: 100000
+  tolerance: 1.0e-30          # Ipopt tol
+  constraint_tolerance: 1.0e-30
+  wall_time_budget: 3.0       # s of wall clock per solve; then the best feasible iterate
+  exact_hessian: true         # false: limited-memory quasi-Newton (comparison only)
+  warm_start: true
+  print_level: 0
