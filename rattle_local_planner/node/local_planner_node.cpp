@@ -100,13 +100,14 @@ class LocalPlannerNode {
 
   ~LocalPlannerNode() { stop(); }
 
-  /// Stops the worker: a solve in flight finishes (bounded by the wall-clock budget) and is not
-  /// published; a slow-down wait is cut short. Idempotent.
+  /// Stops the worker: a solve in flight is cancelled at its next iteration and not published;
+  /// a slow-down wait is cut short. Idempotent.
   void stop() {
     {
       std::lock_guard<std::mutex> lk(mu_);
       stop_ = true;
     }
+    planner_.cancel();
     cv_.notify_all();
     if (worker_.joinable()) worker_.join();
   }
@@ -437,6 +438,6 @@ int main(int argc, char** argv) {
   ros::NodeHandle pnh("~");
   rattle::LocalPlannerNode node(nh, pnh);
   ros::spin();  // returns on Ctrl-C / ros::shutdown()
-  node.stop();  // waits for a solve in flight (at most the wall-clock budget); its result is dropped
+  node.stop();  // cancels a solve in flight (it stops at its next iteration); its result is dropped
   return 0;
 }

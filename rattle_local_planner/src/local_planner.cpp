@@ -158,6 +158,7 @@ std::string LocalPlanner::validate(const PlanRequest& req) const {
 
 LocalPlan LocalPlanner::plan(const PlanRequest& req) {
   const auto t_start = std::chrono::steady_clock::now();
+  cancel_.store(false);
   LocalPlan out;
   out.t0_s = req.t0_s;
   out.dt_s = settings_.dt_s;
@@ -373,6 +374,7 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
   // ---- solve
   nlp->feasibility_tolerance = std::max(10.0 * settings_.constraint_tolerance, 1e-6);
   nlp->deadline = deadline;
+  nlp->cancel = &cancel_;
   slot.app->Options()->SetStringValue("warm_start_same_structure", reuse ? "yes" : "no");
   const Ipopt::ApplicationReturnStatus rs = reuse ? slot.app->ReOptimizeTNLP(slot.nlp) : slot.app->OptimizeTNLP(slot.nlp);
   const auto& oc = nlp->outcome;

@@ -549,6 +549,7 @@ bool PlannerNlp::intermediate_callback(Ipopt::AlgorithmMode, Ipopt::Index, Ipopt
       outcome.best_objective = obj;
     }
   }
+  if (cancel != nullptr && cancel->load()) return false;
   return std::chrono::steady_clock::now() < deadline;
 }
 

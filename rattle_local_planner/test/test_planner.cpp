@@ -1,6 +1,9 @@
 // Closed problems on the ISS two-walls scenario: information gain, switching off, clearance,
 // goal, warm start, budget and input validation.
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -137,6 +140,37 @@ TEST_F(IssPlannerTest, ExhaustedBudgetIsAStatusNotAnException) {
   } else {
     EXPECT_TRUE(p.x.empty());
   }
+}
+
+TEST_F(IssPlannerTest, CancelFromAnotherThreadStopsTheSolve) {
+  // An unreachable tolerance: without the cancel this solve runs to its 120 s budget or to
+  // max_iterations.
+  settings.tolerance = 1e-30;
+  settings.constraint_tolerance = 1e-30;
+  settings.max_iterations = 100000;
+  LocalPlanner planner(settings);
+  LocalPlan p;
+  std::atomic<bool> started{false};
+  std::thread solver([&] {
+    started = true;
+    p = planner.plan(iss::issRequest(scenario, reference, 0.0));
+  });
+  while (!started) std::this_thread::yield();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  planner.cancel();
+  solver.join();
+  EXPECT_TRUE(p.status == PlanStatus::kTimeoutFeasible || p.status == PlanStatus::kTimeoutNoFeasible)
+      << toString(p.status);
+  EXPECT_LT(p.solve_time_s, settings.wall_time_budget_s);
+  EXPECT_LT(p.iterations, settings.max_iterations);
+  // A cancel request made before a plan starts does not stop it: plan() clears it on entry.
+  settings.tolerance = 1e-6;
+  settings.constraint_tolerance = 1e-6;
+  settings.max_iterations = 400;
+  LocalPlanner fresh(settings);
+  fresh.cancel();
+  const LocalPlan q = fresh.plan(iss::issRequest(scenario, reference, 0.0));
+  EXPECT_EQ(q.status, PlanStatus::kSolved) << toString(q.status);
 }
 
 TEST_F(IssPlannerTest, RejectsInvalidRequests) {

@@ -11,6 +11,7 @@
 ///     \quad Q_j = R_j\,\mathrm{diag}(a_j)^2 R_j^\top \f]
 /// Solved with Ipopt with exact sparse first and second derivatives. Not thread-safe; one instance
 /// per planning thread. Allocation happens per solve (problem set-up), not per Ipopt iteration.
+#include <atomic>
 #include <memory>
 #include <string>
 #include <vector>
@@ -86,6 +87,10 @@ class LocalPlanner {
   LocalPlan plan(const PlanRequest& req);
   /// Forgets the previous solution (next plan is a cold start).
   void resetWarmStart();
+  /// Asks a plan() running on another thread to stop at its next iteration (it then returns as
+  /// on a timeout: the best feasible iterate, or none). Thread-safe; the request is cleared when
+  /// the next plan() starts.
+  void cancel() { cancel_.store(true); }
   const LocalPlannerSettings& settings() const { return settings_; }
   /// Gamma that plan() would use for this request.
   Theta gammaFor(const PlanRequest& req) const;
@@ -98,6 +103,7 @@ class LocalPlanner {
   std::unique_ptr<WarmStart> warm_;
   struct Solver;
   std::unique_ptr<Solver> solver_;
+  std::atomic<bool> cancel_{false};
 };
 
 }  // namespace local_planner

@@ -13,6 +13,7 @@
 /// The Fisher total is one border of 7 variables and 7 rows rather than 7 running sums carried in
 /// every stage: the stage coupling (what the sparse factorisation has to eliminate per stage) is
 /// then 22 states instead of 29, which measured about halves the factorisation time.
+#include <atomic>
 #include <chrono>
 #include <vector>
 
@@ -112,6 +113,7 @@ class PlannerNlp : public Ipopt::TNLP {
   };
   Outcome outcome;
   std::chrono::steady_clock::time_point deadline{std::chrono::steady_clock::time_point::max()};
+  const std::atomic<bool>* cancel{nullptr};  ///< stop at the next iteration when set
   double feasibility_tolerance{1e-6};
 
   // Ipopt::TNLP
