@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include <coin/IpIpoptCalculatedQuantities.hpp>
 #include <coin/IpIpoptData.hpp>
@@ -35,6 +36,12 @@ void sensitivityStep(const double* block, const double* inertia, double dt, Dual
 }  // namespace
 
 PlannerNlp::PlannerNlp(const NlpProblem& p) : p_(p) {
+  const size_t nodes = static_cast<size_t>(p_.N + 1);
+  if ((!p_.clearance_per_node.empty() && p_.clearance_per_node.size() != nodes) ||
+      (!p_.position_min_per_node.empty() && p_.position_min_per_node.size() != nodes) ||
+      (!p_.position_max_per_node.empty() && p_.position_max_per_node.size() != nodes)) {
+    throw std::invalid_argument("PlannerNlp: per-node clearance and bounds need N + 1 entries (or none)");
+  }
   nobs_ = static_cast<int>(p_.obstacles.size());
   n_ = (p_.N + 1) * kBlock + 3 * p_.N * nobs_;
   m_ = kRowsPerStage * p_.N + 2 * p_.N * nobs_;
@@ -363,9 +370,10 @@ void PlannerNlp::variableBounds(double* lo, double* hi) const {
       for (int i = 0; i < 13; ++i) lo[b + i] = hi[b + i] = p_.x0(i);
       for (int i = 0; i < 9; ++i) lo[b + kS + i] = hi[b + kS + i] = 0.0;
     } else {
+      const size_t kn = static_cast<size_t>(k);
       for (int i = 0; i < 3; ++i) {
-        lo[b + i] = p_.position_min(i);
-        hi[b + i] = p_.position_max(i);
+        lo[b + i] = p_.position_min_per_node.empty() ? p_.position_min(i) : p_.position_min_per_node[kn](i);
+        hi[b + i] = p_.position_max_per_node.empty() ? p_.position_max(i) : p_.position_max_per_node[kn](i);
         lo[b + 3 + i] = -p_.velocity_max(i);
         hi[b + 3 + i] = p_.velocity_max(i);
         lo[b + 10 + i] = -p_.omega_max(i);
@@ -394,7 +402,8 @@ void PlannerNlp::constraintBounds(double* lo, double* hi) const {
   std::fill(lo, lo + rowO, 0.0);
   std::fill(hi, hi + rowO, 0.0);
   for (int r = rowO; r < m_; r += 2) {
-    lo[r] = p_.clearance;
+    const int k = 1 + (r - rowO) / (2 * nobs_);  // rows ordered as obstacleRow(k, j)
+    lo[r] = p_.clearance_per_node.empty() ? p_.clearance : p_.clearance_per_node[static_cast<size_t>(k)];
     hi[r] = kInf;
     lo[r + 1] = -kInf;
     hi[r + 1] = 1.0;

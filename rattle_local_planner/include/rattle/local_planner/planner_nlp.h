@@ -43,6 +43,12 @@ struct NlpProblem {
   };
   std::vector<Obstacle> obstacles;
   double clearance{0.15};  ///< rho: robot radius + margins (m)
+  /// Optional per-node rho_k, k = 0..N (N + 1 entries, entry 0 unused): replaces `clearance` at
+  /// node k (start-state-aware clearance). Empty: `clearance` at every node.
+  std::vector<double> clearance_per_node;
+  /// Optional per-node position bounds, k = 0..N (N + 1 entries each, entry 0 unused): replace
+  /// position_min / position_max at node k. Empty: the constant bounds.
+  std::vector<Vec3> position_min_per_node, position_max_per_node;
   double support_epsilon{1e-3};
   Vec3 position_min{Vec3::Constant(-1e19)}, position_max{Vec3::Constant(1e19)};
   Vec3 velocity_max{Vec3::Constant(1e19)}, omega_max{Vec3::Constant(1e19)};
