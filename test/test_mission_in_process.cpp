@@ -1,12 +1,17 @@
 // The whole RATTLE loop in one process, no ROS: Simbody plant -> EKF -> global planner ->
 // information-aware local planner -> tube MPC + attitude PD -> plant, on the ISS two-wall scenario
-// with the estimator's wrong prior. Checks that the mission reaches the goal without touching an
-// obstacle, that the estimate converges, and that every new estimate reaches the planners and the
-// controller (the tube shrinks as the mass variance falls; the plans use the current mass).
+// with the estimator's wrong prior, for seeds 1..5 (the seed drives the simulator's process and
+// sensor noise and the global planner's sampler). Checks per seed that the mission reaches the goal,
+// that the true robot never touches an obstacle and never leaves the world bounds, that the local
+// plans are usable, that the estimate converges, and that every new estimate reaches the planners
+// and the controller (the tube shrinks as the mass variance falls; the plans use the current mass).
+// Prints one line per local plan (status, start-state clearance against the plan's required
+// clearance, tracking error of the previous plan) so that a failure can be diagnosed from the log.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
+#include <algorithm>
 #include <limits>
 
 #include "rattle/estimator/estimator.h"
@@ -45,8 +50,12 @@ tube_mpc::Plan toTubePlan(const local_planner::LocalPlan& lp) {
 }
 }  // namespace
 
-TEST(MissionInProcess, TwoWallsReachesGoalLearnsAndFeedsEstimatesForward) {
-  const model::Scenario sc = model::Scenario::load(kRoot + "/config/scenarios/iss_two_walls.yaml");
+class MissionInProcess : public ::testing::TestWithParam<unsigned int> {};
+
+TEST_P(MissionInProcess, TwoWallsReachesGoalSafelyLearnsAndFeedsEstimatesForward) {
+  const unsigned int seed = GetParam();
+  model::Scenario sc = model::Scenario::load(kRoot + "/config/scenarios/iss_two_walls.yaml");
+  sc.seed = seed;
   sim::SimSettings simset;
   sim::Simulator sim(sc, simset);
 
@@ -58,6 +67,9 @@ TEST(MissionInProcess, TwoWallsReachesGoalLearnsAndFeedsEstimatesForward) {
   gp.setWorld(sc.world);
 
   local_planner::LocalPlannerSettings ls = local_planner::LocalPlannerSettings::load(kRoot + "/config/local_planner.yaml");
+  // The outcome must not depend on this machine's load: the solver budget here is its iteration
+  // limit, not the wall clock (the deadline path is tested in the local planner's own tests).
+  ls.wall_time_budget_s = 120.0;
   local_planner::LocalPlanner lp(ls);
 
   const tube_mpc::TubeMpcSettings ts = tube_mpc::TubeMpcSettings::load(kRoot + "/config/tube_mpc.yaml");
@@ -77,6 +89,7 @@ TEST(MissionInProcess, TwoWallsReachesGoalLearnsAndFeedsEstimatesForward) {
   bool have_global = false, have_local = false;
   double next_local_s = 0.0, next_mpc_s = 0.0, next_estimate_s = 0.0;
   int local_plans = 0, local_usable = 0;
+  double max_bound_excursion = 0.0;
   double global_mass_used = 0.0;
   double min_clearance = std::numeric_limits<double>::infinity();
   bool left_bounds = false;
@@ -115,6 +128,7 @@ TEST(MissionInProcess, TwoWallsReachesGoalLearnsAndFeedsEstimatesForward) {
       req.start_world << s.r_world, s.v_world;
       req.goal_position_world = goal;
       req.mass_kg = snap.theta(0);
+      req.seed = seed;
       const global_planner::PlanResult res = gp.plan(req);
       ASSERT_TRUE(res.exact()) << res.reason;
       global_mass_used = res.plan.mass_kg;
@@ -135,6 +149,21 @@ TEST(MissionInProcess, TwoWallsReachesGoalLearnsAndFeedsEstimatesForward) {
       req.world = sc.world;
       const local_planner::LocalPlan plan = lp.plan(req);
       ++local_plans;
+      const Vec3 r0 = s.r_world;
+      const double track_err = have_local ? (r0 - tube_mpc::samplePlan(tube_plan, t).r_world).norm() : 0.0;
+      const Vec3 v0 = s.v_world;
+      // Depth inside the bounds (negative: outside) and the speed towards the nearest face.
+      const Vec3 in_lo = r0 - sc.world.bounds.min, in_hi = sc.world.bounds.max - r0;
+      Eigen::Index i_lo, i_hi;
+      const double d_lo = in_lo.minCoeff(&i_lo), d_hi = in_hi.minCoeff(&i_hi);
+      const double bound_depth = std::min(d_lo, d_hi);
+      const double v_out = d_lo < d_hi ? -v0(i_lo) : v0(i_hi);
+      const double global_err = (r0 - global_ref.sample(t).segment<3>(model::kPos)).norm();
+      std::printf("seed %u plan %2d t %6.1f: %-19s it %3d %.2f s | x0 clearance %+.4f m (plan needs %.4f; relaxed nodes: %d clearance, %d bounds) "
+                  "|v0| %.3f m/s, tracking error %.4f m, to global plan %.3f m, bounds depth %+.3f m (v out %+.3f)\n",
+                  seed, local_plans, t, local_planner::toString(plan.status), plan.iterations, plan.solve_time_s,
+                  sc.world.clearance(r0), plan.required_clearance_m, plan.relaxed_nodes, plan.relaxed_bound_nodes, v0.norm(), track_err, global_err,
+                  bound_depth, v_out);
       if (local_planner::hasPlan(plan.status)) {
         ++local_usable;
         tube_plan = toTubePlan(plan);
@@ -173,13 +202,16 @@ TEST(MissionInProcess, TwoWallsReachesGoalLearnsAndFeedsEstimatesForward) {
     const Vec3 r_true = xt.segment<3>(model::kPos);
     min_clearance = std::min(min_clearance, sc.world.clearance(r_true));
     left_bounds = left_bounds || !sc.world.bounds.contains(r_true);
+    const Vec3 below = sc.world.bounds.min - r_true, above = r_true - sc.world.bounds.max;
+    max_bound_excursion = std::max({max_bound_excursion, below.maxCoeff(), above.maxCoeff()});
     if (goal_time < 0.0 && (r_true - goal).norm() <= sc.goal.position_tolerance) goal_time = t;
   }
   est.flush();
   const estimator::EstimateSnapshot fin = est.snapshot();
   const model::Theta truth = sc.robot.params.theta();
-  std::printf("mission: goal at %.1f s, min clearance %.4f m, %d/%d local plans usable\n", goal_time, min_clearance,
-              local_usable, local_plans);
+  std::printf("mission seed %u: goal at %.1f s, min clearance %.4f m, max bound excursion %.4f m, %d/%d local plans "
+              "usable\n",
+              seed, goal_time, min_clearance, max_bound_excursion, local_usable, local_plans);
   std::printf("estimate: m %.4f (truth %.4f), I [%.4f %.4f %.4f] (truth [%.4f %.4f %.4f])\n", fin.theta(0), truth(0),
               fin.theta(1), fin.theta(2), fin.theta(3), truth(1), truth(2), truth(3));
   std::printf("tube tightening x: %.5f N at the prior -> %.5f N at the end\n", tightening_at_start,
@@ -187,8 +219,8 @@ TEST(MissionInProcess, TwoWallsReachesGoalLearnsAndFeedsEstimatesForward) {
 
   EXPECT_GT(goal_time, 0.0) << "goal not reached within " << mission_s << " s";
   EXPECT_GT(min_clearance, 0.0) << "the robot touched an obstacle";
-  EXPECT_FALSE(left_bounds);
-  EXPECT_GE(local_usable, local_plans - 1);
+  EXPECT_FALSE(left_bounds) << "the robot left the world bounds by " << max_bound_excursion << " m";
+  EXPECT_EQ(local_usable, local_plans) << "local plans without a feasible point";
   // The estimate converged from the wrong prior (15 kg, 0.1 kg m^2).
   EXPECT_LT(std::abs(fin.theta(0) - truth(0)) / truth(0), 0.02);
   for (int i = 1; i < 4; ++i) EXPECT_LT(std::abs(fin.theta(i) - truth(i)) / truth(i), 0.10) << "inertia " << i;
@@ -198,3 +230,5 @@ TEST(MissionInProcess, TwoWallsReachesGoalLearnsAndFeedsEstimatesForward) {
   EXPECT_LT(mpc.model().mass_sigma_kg, 0.1);
   EXPECT_LT(mpc.model().axis[0].tightening_N, 0.5 * tightening_at_start);
 }
+
+INSTANTIATE_TEST_SUITE_P(Seeds, MissionInProcess, ::testing::Values(1u, 2u, 3u, 4u, 5u));

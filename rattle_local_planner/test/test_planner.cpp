@@ -1,6 +1,8 @@
 // Closed problems on the ISS two-walls scenario: information gain, switching off, clearance,
 // goal, warm start, budget and input validation.
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include <gtest/gtest.h>
 
@@ -137,6 +139,132 @@ TEST_F(IssPlannerTest, ExhaustedBudgetIsAStatusNotAnException) {
   } else {
     EXPECT_TRUE(p.x.empty());
   }
+}
+
+namespace {
+/// The point between r_from and r_to (where the clearance beyond the robot radius passes
+/// `clearance`) at that clearance.
+Vec3 placeAtClearance(const model::World& w, const Vec3& r_from, const Vec3& r_to, double clearance) {
+  double lo = 0.0, hi = 1.0;
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (w.clearance(r_from + mid * (r_to - r_from)) > clearance ? lo : hi) = mid;
+  }
+  return r_from + lo * (r_to - r_from);
+}
+}  // namespace
+
+TEST(StartAwareClearance, FullClearanceWhenClearRisingFromTheStartWhenInsideOrApproaching) {
+  model::World w;
+  model::Ellipsoid e;
+  e.center_world = Vec3::Zero();
+  e.semi_axes = Vec3(0.5, 0.5, 0.5);
+  w.obstacles.push_back(e);
+  const double rho = 0.18, dt = 0.3, a = 0.005, v = 0.05, slack = 1e-3;
+  const int N = 40;
+  EscapeModel m;
+  m.brake_accel_mps2 = 2.0 * a;
+  m.escape_accel_mps2 = a;
+  m.escape_speed_mps = v;
+  const auto q = Eigen::Quaterniond::Identity();
+  // Clear and at rest: rho at every node.
+  auto c = startAwareClearance(model::makeState(Vec3(0.8, 0, 0), Vec3::Zero(), q, Vec3::Zero()), w, rho, N, dt, m, slack);
+  ASSERT_EQ(c.size(), static_cast<size_t>(N + 1));
+  for (double ck : c) EXPECT_EQ(ck, rho);
+  // Inside the margin (distance 0.6 - 0.5 = 0.1 < rho), at rest: from the start's own distance up
+  // to rho, following 0.1 + a t^2 / 2 until the escape speed.
+  c = startAwareClearance(model::makeState(Vec3(0.6, 0, 0), Vec3::Zero(), q, Vec3::Zero()), w, rho, N, dt, m, slack);
+  EXPECT_NEAR(c[0], 0.1 - slack, 1e-9);
+  EXPECT_NEAR(c[2], 0.1 + 0.5 * a * 0.36 - slack, 1e-9);
+  for (int k = 1; k <= N; ++k) EXPECT_GE(c[k], c[k - 1]);
+  EXPECT_EQ(c[N], rho);
+  // Clear (0.25 m) but approaching at 0.04 m/s: braking at 2a takes 0.04^2 / (4 a) = 0.08 m, so
+  // the required clearance dips below rho to 0.17 m after 4 s, then recovers to rho.
+  c = startAwareClearance(model::makeState(Vec3(0.75, 0, 0), Vec3(-0.04, 0, 0), q, Vec3::Zero()), w, rho, N, dt, m,
+                          slack);
+  EXPECT_EQ(c[1], rho);
+  const double c_min = *std::min_element(c.begin(), c.end());  // at the nodes next to t = 4 s
+  EXPECT_GE(c_min, 0.25 - 0.08 - slack - 1e-12);
+  EXPECT_NEAR(c_min, 0.25 - 0.08 - slack, 1e-4);
+  EXPECT_EQ(c[N], rho);
+  // Bounds: inside and at rest, unchanged; outside and moving out, widened, then back to the bounds.
+  model::Bounds b;
+  b.min = Vec3::Zero();
+  b.max = Vec3::Ones();
+  std::vector<Vec3> lo, hi;
+  startAwareBounds(model::makeState(Vec3::Constant(0.5), Vec3::Zero(), q, Vec3::Zero()), b, N, dt, m, &lo, &hi);
+  for (int k = 0; k <= N; ++k) EXPECT_TRUE(lo[k] == b.min && hi[k] == b.max) << k;
+  startAwareBounds(model::makeState(Vec3(1.01, 0.5, 0.5), Vec3(0.02, 0, 0), q, Vec3::Zero()), b, N, dt, m, &lo, &hi);
+  EXPECT_NEAR(hi[0](0), 1.01, 1e-12);
+  EXPECT_NEAR(hi[6](0), 1.01 + 0.02 * 1.8 - 0.5 * 2.0 * a * 1.8 * 1.8, 1e-12);  // braking takes 0.02 / 2a = 2 s
+  EXPECT_GT(hi[6](0), 1.01);
+  EXPECT_EQ(hi[N](0), 1.0);
+  EXPECT_TRUE(lo[6] == b.min);
+  EXPECT_EQ(hi[6](1), 1.0);
+}
+
+// Tracking error and noise put the start state of a closed-loop plan inside the inflated obstacle
+// margin, or close to it with a velocity towards the wall. The robot cannot leave the margin within
+// one step (0.5 a dt^2 < 1 mm at 0.15 N), so with the full clearance required from node 1 on the
+// problem is infeasible; the start-state-aware clearance must give a feasible plan that keeps
+// clear of the wall and returns to the full margin.
+TEST_F(IssPlannerTest, PlansFromAStartInsideTheObstacleMarginOrHeadingIntoIt) {
+  LocalPlanner planner(settings);
+  const PlanRequest base = iss::issRequest(scenario, reference, 19.0);
+  const Vec3 r_ref = base.x0.segment<3>(model::kPos);
+  const Vec3 towards_wall(0.0, 0.3, 0.0);  // +y: wall_1's near face is at y = -8.55
+  struct Case {
+    double clearance_m, speed_to_wall_mps;
+  };
+  // Inside the margin at rest; outside it (the margin is 0.026 m) heading in at 0.03 m/s, which
+  // takes 0.03^2 / (2 * 0.15 N / 15 kg) = 0.045 m to stop.
+  for (const Case c : {Case{0.010, 0.0}, Case{0.060, 0.03}}) {
+    planner.resetWarmStart();
+    PlanRequest req = base;
+    const Vec3 r0 = placeAtClearance(scenario.world, r_ref, r_ref + towards_wall, c.clearance_m);
+    req.x0.segment<3>(model::kPos) = r0;
+    req.x0.segment<3>(model::kVel) = Vec3(0.0, c.speed_to_wall_mps, 0.0);
+    const LocalPlan p = planner.plan(req);
+    ASSERT_TRUE(hasPlan(p.status)) << "x0 clearance " << c.clearance_m << ": " << toString(p.status) << " " << p.message;
+    EXPECT_GT(p.relaxed_nodes, 0);
+    EXPECT_LT(p.relaxed_nodes, settings.horizon_steps);
+    EXPECT_LT(p.max_constraint_violation, 1e-5);
+    double min_clearance = 1e9;
+    for (size_t k = 1; k < p.x.size(); ++k) {
+      const double ck = scenario.world.clearance(p.x[k].segment<3>(model::kPos));
+      min_clearance = std::min(min_clearance, ck);
+      EXPECT_GT(ck, 0.0) << "node " << k;
+    }
+    // By the end of the horizon the full margin holds again.
+    EXPECT_GE(scenario.world.clearance(p.x.back().segment<3>(model::kPos)), p.required_clearance_m - 1e-5);
+    expectWithinInputBounds(p);
+    std::printf("x0 clearance %.3f m, %.2f m/s to the wall: %s, %d relaxed nodes, min node clearance %.4f m, "
+                "margin %.4f m\n",
+                c.clearance_m, c.speed_to_wall_mps, toString(p.status), p.relaxed_nodes, min_clearance,
+                p.required_clearance_m);
+  }
+}
+
+// The same for the world bounds: x0 just inside the bounds and leaving faster than it can brake
+// (0.04^2 / (2 * 0.15 N / 15 kg) = 8 cm > 2 cm) must still give a plan that comes back inside
+// by the end of the horizon.
+TEST_F(IssPlannerTest, PlansFromAStartLeavingTheBoundsFasterThanItCanBrake) {
+  LocalPlanner planner(settings);
+  PlanRequest req = iss::issRequest(scenario, reference, 0.0);
+  req.x0(model::kPos + 1) = scenario.world.bounds.min(1) + 0.02;
+  req.x0(model::kVel + 1) = -0.04;
+  const LocalPlan p = planner.plan(req);
+  ASSERT_TRUE(hasPlan(p.status)) << toString(p.status) << " " << p.message;
+  EXPECT_GT(p.relaxed_bound_nodes, 0);
+  EXPECT_LT(p.max_constraint_violation, 1e-5);
+  // No deeper outside than braking at 0.9 of that authority takes (0.02 - 0.04^2 / (2 * 0.009)).
+  double y_min = 1e9;
+  for (const auto& x : p.x) y_min = std::min(y_min, x(model::kPos + 1));
+  EXPECT_GT(y_min, scenario.world.bounds.min(1) - 0.069 - 1e-3);
+  std::printf("leaving the bounds at 0.04 m/s from 0.02 m inside: %s, %d relaxed nodes, deepest %.4f m outside\n",
+              toString(p.status), p.relaxed_bound_nodes, scenario.world.bounds.min(1) - y_min);
+  EXPECT_TRUE(scenario.world.bounds.contains(p.x.back().segment<3>(model::kPos)));
+  expectWithinInputBounds(p);
 }
 
 TEST_F(IssPlannerTest, RejectsInvalidRequests) {
