@@ -55,6 +55,12 @@ bool PlannerNlp::sameLayout(const NlpProblem& p) const {
 
 void PlannerNlp::setProblem(const NlpProblem& p) {
   if (!sameLayout(p)) throw std::invalid_argument("PlannerNlp::setProblem: different layout");
+  const size_t nodes = static_cast<size_t>(p.N + 1);
+  if ((!p.clearance_per_node.empty() && p.clearance_per_node.size() != nodes) ||
+      (!p.position_min_per_node.empty() && p.position_min_per_node.size() != nodes) ||
+      (!p.position_max_per_node.empty() && p.position_max_per_node.size() != nodes)) {
+    throw std::invalid_argument("PlannerNlp: per-node clearance and bounds need N + 1 entries (or none)");
+  }
   p_ = p;
   inv_mass_ = 1.0 / p_.theta(0);
   for (int i = 0; i < 3; ++i) inertia_[i] = p_.theta(1 + i);
@@ -383,9 +389,10 @@ void PlannerNlp::variableBounds(double* lo, double* hi) const {
       for (int i = 0; i < 13; ++i) lo[b + i] = hi[b + i] = p_.x0(i);
       for (int i = 0; i < 9; ++i) lo[b + kS + i] = hi[b + kS + i] = 0.0;
     } else {
+      const size_t kn = static_cast<size_t>(k);
       for (int i = 0; i < 3; ++i) {
-        lo[b + i] = p_.position_min(i);
-        hi[b + i] = p_.position_max(i);
+        lo[b + i] = p_.position_min_per_node.empty() ? p_.position_min(i) : p_.position_min_per_node[kn](i);
+        hi[b + i] = p_.position_max_per_node.empty() ? p_.position_max(i) : p_.position_max_per_node[kn](i);
         lo[b + 3 + i] = -p_.velocity_max(i);
         hi[b + 3 + i] = p_.velocity_max(i);
         lo[b + 10 + i] = -p_.omega_max(i);
@@ -413,7 +420,8 @@ void PlannerNlp::constraintBounds(double* lo, double* hi) const {
   std::fill(lo, lo + rowO, 0.0);
   std::fill(hi, hi + rowO, 0.0);
   for (int r = rowO; r < m_; r += 2) {
-    lo[r] = p_.clearance;
+    const int k = 1 + (r - rowO) / (2 * nobs_);  // rows ordered as obstacleRow(k, j)
+    lo[r] = p_.clearance_per_node.empty() ? p_.clearance : p_.clearance_per_node[static_cast<size_t>(k)];
     hi[r] = kInf;
     lo[r + 1] = -kInf;
     hi[r + 1] = 1.0;
