@@ -277,43 +277,28 @@ int PlannerNlp::hessian(const double* w, double sigma, const double* lambda, int
           const auto& g = a < 7 ? xb[6 + a].g : ub[a - 7].g;
           for (int c = 0; c < 13; ++c) H(kPhiMap[a], kPhiMap[c]) += g(c);
         }
-        // Sensitivity step Psi(z, S) = A_d(z) S + G_d(z), z = (omega, tau): second order in z at
-        // the current S, and the mixed block from d A_d / dz (A_d = Psi(z, I) - Psi(z, 0)).
-        using D6 = Dual<6>;
+        // Sensitivity step Psi(z, S), z = (omega, tau), affine in S: the Hessian of -lambda_S^T Psi
+        // as the forward derivative (seeded on z) of its reverse-mode gradient. The gradient's z
+        // part gives the (z, z) block, its S part the mixed (S, z) block; the (S, S) block is zero.
         using D6f = Dual<6, false>;
-        D6 zs[12], tz[3], ps[12];
-        D6f zi[12], z0[12], tzf[3], pi_[12], p0[12];
+        D6f zz[12], tz[3], zb[12], tb[3];
         for (int i = 0; i < 3; ++i) {
-          zs[i] = D6::variable(w[b + 10 + i], i);
-          tz[i] = D6::variable(w[b + kU + 3 + i], 3 + i);
-          zi[i] = z0[i] = D6f::variable(w[b + 10 + i], i);
-          tzf[i] = D6f::variable(w[b + kU + 3 + i], 3 + i);
+          zz[i] = D6f::variable(w[b + 10 + i], i);
+          tz[i] = D6f::variable(w[b + kU + 3 + i], 3 + i);
+        }
+        for (int i = 0; i < 9; ++i) zz[3 + i] = D6f(w[b + kS + i]);
+        double ml[12] = {0.0, 0.0, 0.0};
+        for (int i = 0; i < 9; ++i) ml[3 + i] = -lambda[row + 13 + i];
+        rk4SensitivityVjp(zz, tz, inertia_, p_.dt, ml, zb, tb);
+        constexpr int kZMap[6] = {10, 11, 12, 25, 26, 27};
+        for (int a = 0; a < 6; ++a) {
+          const auto& g = a < 3 ? zb[a].g : tb[a - 3].g;
+          for (int c = 0; c < 6; ++c) H(kZMap[a], kZMap[c]) += g(c);
         }
         for (int i = 0; i < 9; ++i) {
-          zs[3 + i] = D6(w[b + kS + i]);
-          zi[3 + i] = D6f((i % 4 == 0) ? 1.0 : 0.0);
-          z0[3 + i] = D6f(0.0);
-        }
-        rk4Sensitivity(zs, tz, inertia_, p_.dt, ps);
-        rk4Sensitivity(zi, tzf, inertia_, p_.dt, pi_);
-        rk4Sensitivity(z0, tzf, inertia_, p_.dt, p0);
-        constexpr int kZMap[6] = {10, 11, 12, 25, 26, 27};
-        Eigen::Matrix<double, 6, 6> Lzz = Eigen::Matrix<double, 6, 6>::Zero();
-        for (int i = 0; i < 9; ++i) Lzz.noalias() -= lambda[row + 13 + i] * ps[3 + i].h;
-        for (int a = 0; a < 6; ++a)
-          for (int c = 0; c < 6; ++c) H(kZMap[a], kZMap[c]) += Lzz(a, c);
-        // d2 L / dS_lc dz = -sum_r lambda_rc dA_d(r, l)/dz
-        for (int l = 0; l < 3; ++l) {
-          for (int c = 0; c < 3; ++c) {
-            Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
-            for (int r = 0; r < 3; ++r) {
-              g -= lambda[row + 13 + 3 * r + c] * (pi_[3 + 3 * r + l].g - p0[3 + 3 * r + l].g);
-            }
-            const int sidx = kS + 3 * l + c;
-            for (int a = 0; a < 6; ++a) {
-              H(sidx, kZMap[a]) += g(a);
-              H(kZMap[a], sidx) += g(a);
-            }
+          for (int a = 0; a < 6; ++a) {
+            H(kS + i, kZMap[a]) += zb[3 + i].g(a);
+            H(kZMap[a], kS + i) += zb[3 + i].g(a);
           }
         }
         // Mass information definition.

@@ -192,6 +192,86 @@ void omegaSensitivityRates(const T* z, const T* tau, const double* inertia, T* z
   }
 }
 
+/// Vector-Jacobian product of omegaSensitivityRates: zbar += mu^T dzd/dz, taubar += mu^T dzd/dtau
+/// (reverse mode, written by hand from the rates above).
+template <typename T>
+void omegaSensitivityRatesVjp(const T* z, const T* tau, const double* inertia, const T* mu, T* zbar, T* taubar) {
+  (void)tau;
+  const T* w = z;
+  const T* S = z + 3;
+  const T* mS = mu + 3;
+  T* wbar = zbar;
+  T* Sbar = zbar + 3;
+  for (int i = 0; i < 3; ++i) {
+    const int j = (i + 1) % 3;
+    const int k = (i + 2) % 3;
+    const double inv = 1.0 / inertia[i];
+    const double ci = -(inertia[k] - inertia[j]) * inv;
+    // S rows: zd_S(i, c) = G(i, c) + A(i, j) S(j, c) + A(i, k) S(k, c), A(i, j) = w_k ci, A(i, k) = w_j ci.
+    T sj = T(0.0), sk = T(0.0);
+    for (int c = 0; c < 3; ++c) {
+      Sbar[3 * j + c] += mS[3 * i + c] * (w[k] * ci);
+      Sbar[3 * k + c] += mS[3 * i + c] * (w[j] * ci);
+      sj += mS[3 * i + c] * S[3 * j + c];
+      sk += mS[3 * i + c] * S[3 * k + c];
+    }
+    wbar[k] += sj * ci;
+    wbar[j] += sk * ci;
+    // G(i, i) = -wdot_i inv, G(i, j) = w_j w_k inv, G(i, k) = -w_j w_k inv; zd(i) = wdot_i.
+    const T wdotbar = mu[i] - mS[3 * i + i] * inv;
+    const T wjkbar = (mS[3 * i + j] - mS[3 * i + k]) * inv + wdotbar * ci;
+    taubar[i] += wdotbar * inv;
+    wbar[j] += wjkbar * w[k];
+    wbar[k] += wjkbar * w[j];
+  }
+}
+
+/// Gradient of lambda^T rk4Sensitivity(z, tau) with respect to z and tau (reverse mode through
+/// the stages). With T a first-order Dual seeded on (omega, tau), the gradients' derivatives are
+/// the second derivatives of lambda^T Psi: the (omega, tau) block and, in zbar[3..], the mixed
+/// (S, (omega, tau)) block.
+template <typename T>
+void rk4SensitivityVjp(const T* z, const T* tau, const double* inertia, double h, const double* lambda, T* zbar,
+                       T* taubar) {
+  T k1[12], k2[12], k3[12], y2[12], y3[12], y4[12];
+  omegaSensitivityRates(z, tau, inertia, k1);
+  for (int i = 0; i < 12; ++i) y2[i] = z[i] + (0.5 * h) * k1[i];
+  omegaSensitivityRates(y2, tau, inertia, k2);
+  for (int i = 0; i < 12; ++i) y3[i] = z[i] + (0.5 * h) * k2[i];
+  omegaSensitivityRates(y3, tau, inertia, k3);
+  for (int i = 0; i < 12; ++i) y4[i] = z[i] + h * k3[i];
+  T kb1[12], kb2[12], kb3[12], kb4[12], yb[12];
+  for (int i = 0; i < 12; ++i) {
+    zbar[i] = T(lambda[i]);
+    kb1[i] = T(lambda[i] * h / 6.0);
+    kb2[i] = T(lambda[i] * h / 3.0);
+    kb3[i] = T(lambda[i] * h / 3.0);
+    kb4[i] = T(lambda[i] * h / 6.0);
+    yb[i] = T(0.0);
+  }
+  for (int i = 0; i < 3; ++i) taubar[i] = T(0.0);
+  omegaSensitivityRatesVjp(y4, tau, inertia, kb4, yb, taubar);
+  for (int i = 0; i < 12; ++i) {
+    zbar[i] += yb[i];
+    kb3[i] += h * yb[i];
+    yb[i] = T(0.0);
+  }
+  omegaSensitivityRatesVjp(y3, tau, inertia, kb3, yb, taubar);
+  for (int i = 0; i < 12; ++i) {
+    zbar[i] += yb[i];
+    kb2[i] += (0.5 * h) * yb[i];
+    yb[i] = T(0.0);
+  }
+  omegaSensitivityRatesVjp(y2, tau, inertia, kb2, yb, taubar);
+  for (int i = 0; i < 12; ++i) {
+    zbar[i] += yb[i];
+    kb1[i] += (0.5 * h) * yb[i];
+    yb[i] = T(0.0);
+  }
+  omegaSensitivityRatesVjp(z, tau, inertia, kb1, yb, taubar);
+  for (int i = 0; i < 12; ++i) zbar[i] += yb[i];
+}
+
 /// One RK4 step of the omega subsystem with its sensitivities; z = [omega(3), S(9)].
 template <typename T>
 void rk4Sensitivity(const T* z, const T* tau, const double* inertia, double h, T* out) {
