@@ -1,6 +1,6 @@
 # ISS (JEM) run with two walls and an astronaut inserted during execution (global replan).
 name: iss_astronaut_replan
-description: Two-wall ISS scenario; an "astronaut" appears at t = 60 s near the plan and forces a global replan
+description: Two-wall ISS scenario; an "astronaut" appears at t = 60 s beside the passage past the second wall (a global replan when it blocks the current plan)
 robot_file: ../astrobee.yaml
 
 # Truth used by the simulator (defaults to the robot file's values).
