@@ -40,7 +40,8 @@ float64[3] z_velocity          # half-width of Z along velocity, m/s
 int32[3] mrpi_terms            # s of Algorithm 1
 float64[3] mrpi_alpha          # certified alpha < 1
 float64 mrpi_epsilon           # relative to W
-TubePolygon[3] z_polygon       # Z in the (position, velocity) error plane of each axis
+TubePolygon[3] z_polygon       # Z in the (position, velocity) error plane of each axis, simplified for display:
+                               # a subset of its vertices, every vertex of Z within 1e-3 of the extent of it
 
 # Timing
 float64 solve_ms

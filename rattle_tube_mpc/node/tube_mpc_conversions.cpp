@@ -32,6 +32,40 @@ bool fromMsg(const rattle::Trajectory& m, const Eigen::Quaterniond& default_q, t
   return plan->valid(why);
 }
 
+std::vector<Eigen::Vector2d> simplifyConvexPolygon(const std::vector<Eigen::Vector2d>& v, double tolerance) {
+  const size_t n = v.size();
+  if (n <= 4) return v;
+  Eigen::Vector2d lo = v.front(), hi = v.front();
+  for (const auto& p : v) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const Eigen::Vector2d scale = (hi - lo).cwiseMax(1e-300);
+  auto at = [&](size_t i) { return Eigen::Vector2d(v[i % n].cwiseQuotient(scale)); };
+  // Distance of every vertex strictly between i and j (cyclic) to the chord (i, j).
+  auto chordHolds = [&](size_t i, size_t j) {
+    const Eigen::Vector2d a = at(i), d = at(j) - at(i);
+    const double len = d.norm();
+    for (size_t k = i + 1; k < j; ++k) {
+      const Eigen::Vector2d ab = at(k) - a;
+      const double dist = len > 0.0 ? std::abs(d.x() * ab.y() - d.y() * ab.x()) / len : ab.norm();
+      if (dist >= tolerance) return false;
+    }
+    return true;
+  };
+  // Greedy corridor from vertex 0: extend each chord as far as every skipped vertex stays within
+  // the tolerance of it, then close the polygon back to vertex 0.
+  std::vector<Eigen::Vector2d> out;
+  size_t i = 0;
+  while (i < n) {
+    out.push_back(v[i]);
+    size_t j = i + 1;
+    while (j + 1 <= n && chordHolds(i, j + 1)) ++j;
+    i = j;
+  }
+  return out.size() >= 3 ? out : v;
+}
+
 void fillTube(const tube_mpc::TubeModel& mdl, const tube_mpc::TubeMpcSettings& s, rattle::TubeStatus* m) {
   m->mass_hat = mdl.mass_hat_kg;
   m->mass_sigma = mdl.mass_sigma_kg;
@@ -53,7 +87,7 @@ void fillTube(const tube_mpc::TubeModel& mdl, const tube_mpc::TubeMpcSettings& s
     m->mrpi_alpha[a] = t.mrpi.alpha;
     m->z_polygon[a].position.clear();
     m->z_polygon[a].velocity.clear();
-    for (const auto& v : t.polygon.vertices) {
+    for (const auto& v : simplifyConvexPolygon(t.polygon.vertices, 1e-3)) {
       m->z_polygon[a].position.push_back(v(0));
       m->z_polygon[a].velocity.push_back(v(1));
     }

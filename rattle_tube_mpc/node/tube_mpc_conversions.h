@@ -5,6 +5,7 @@
 #include <visualization_msgs/MarkerArray.h>
 
 #include <string>
+#include <vector>
 
 #include "rattle/tube_mpc/plan.h"
 #include "rattle/tube_mpc/tube_mpc.h"
@@ -16,7 +17,14 @@ namespace tube_mpc_node {
 /// quaternion (a translational plan) takes `default_q`. Returns false with `why` when invalid.
 bool fromMsg(const rattle::Trajectory& m, const Eigen::Quaterniond& default_q, tube_mpc::Plan* plan, std::string* why);
 
-/// Fills the tube part of TubeStatus from the model.
+/// Vertices of a convex counter-clockwise polygon with those removed whose distance to the chord
+/// of their neighbours is below `tolerance` times the polygon's extent (per coordinate, so both
+/// axes count alike). The result is inside the polygon and every removed vertex is within that
+/// distance of it: Z of a long mRPI sum has hundreds of nearly collinear vertices (4 s), which
+/// made TubeStatus ~30 kB at 5 Hz.
+std::vector<Eigen::Vector2d> simplifyConvexPolygon(const std::vector<Eigen::Vector2d>& v, double tolerance);
+
+/// Fills the tube part of TubeStatus from the model (Z's polygon simplified at 1e-3 of its extent).
 void fillTube(const tube_mpc::TubeModel& model, const tube_mpc::TubeMpcSettings& s, rattle::TubeStatus* m);
 /// Fills the per-step part of TubeStatus.
 void fillStep(const tube_mpc::StepResult& r, rattle::TubeStatus* m);
