@@ -223,6 +223,7 @@ class LocalPlannerNode {
         }
         continue;
       }
+      planner_.resetCancel();  // under mu_: a stop() from now on (it sets stop_ under mu_) cancels this solve
       lk.unlock();
       status_.publish(timer_, last_level_, "solving", snap.why, rejected);
       const auto t0 = std::chrono::steady_clock::now();
@@ -242,7 +243,14 @@ class LocalPlannerNode {
       req.covariance = snap.covariance;
       req.reference = &ref;
       req.world = snap.world;
-      const LocalPlan plan = planner_.plan(req);
+      LocalPlan plan;
+      try {
+        plan = planner_.plan(req);
+      } catch (const std::exception& e) {  // never expected; the fallback below keeps the robot on the global plan
+        plan = LocalPlan();
+        plan.status = local_planner::PlanStatus::kFailedNoFeasible;
+        plan.message = std::string("planner exception: ") + e.what();
+      }
       const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       lk.lock();
       // Emulated slower computer: the cycle takes slowdown * dt; a stop request cuts the wait short.

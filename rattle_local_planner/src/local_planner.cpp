@@ -43,6 +43,9 @@ struct LocalPlanner::Solver {
   struct Slot {
     Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
     Ipopt::SmartPtr<PlannerNlp> nlp;
+    /// Ipopt has built (and factorised) the structure of `nlp`: only then can it be re-solved
+    /// with warm_start_same_structure (a solve stopped at iteration 0 leaves no structure).
+    bool structure_ready{false};
   };
   Slot cold, warm;
 };
@@ -223,7 +226,6 @@ std::string LocalPlanner::validate(const PlanRequest& req) const {
 
 LocalPlan LocalPlanner::plan(const PlanRequest& req) {
   const auto t_start = std::chrono::steady_clock::now();
-  cancel_.store(false);
   LocalPlan out;
   out.t0_s = req.t0_s;
   out.dt_s = settings_.dt_s;
@@ -306,6 +308,8 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
   }
   p.velocity_max = settings_.velocity_max_world.cwiseMax(p.x0.segment<3>(model::kVel).cwiseAbs());
   p.omega_max = settings_.omega_max_body.cwiseMax(p.x0.segment<3>(model::kOmega).cwiseAbs());
+  p.velocity_scale = settings_.velocity_max_world;
+  p.omega_scale = settings_.omega_max_body;
   p.force_max = settings_.force_max_body;
   p.torque_max = settings_.torque_max_body;
 
@@ -318,8 +322,9 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
     // and its multipliers are a worse start than the cold guess.
     if (shift < 0 || 2 * shift > N) shift = -1;
   }
+  if (shift >= 0 && warm_->w.size() != PlannerNlp::numVariablesFor(p)) shift = -1;
   Solver::Slot& slot = shift >= 0 ? solver_->warm : solver_->cold;
-  const bool reuse = Ipopt::IsValid(slot.nlp) && slot.nlp->sameLayout(p);
+  const bool reuse = Ipopt::IsValid(slot.nlp) && slot.structure_ready && slot.nlp->sameLayout(p);
   if (reuse) {
     slot.nlp->setProblem(p);
   } else {
@@ -327,7 +332,6 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
   }
   PlannerNlp* nlp = Ipopt::GetRawPtr(slot.nlp);
   const int nvar = nlp->numVariables();
-  if (shift >= 0 && warm_->w.size() != nvar) shift = -1;
 
   // ---- starting point: the previous solution shifted, or the reference
   Eigen::VectorXd& w = nlp->start;
@@ -464,8 +468,36 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
   nlp->feasibility_tolerance = std::max(10.0 * settings_.constraint_tolerance, 1e-6);
   nlp->deadline = deadline;
   nlp->cancel = &cancel_;
-  slot.app->Options()->SetStringValue("warm_start_same_structure", reuse ? "yes" : "no");
-  const Ipopt::ApplicationReturnStatus rs = reuse ? slot.app->ReOptimizeTNLP(slot.nlp) : slot.app->OptimizeTNLP(slot.nlp);
+  Ipopt::ApplicationReturnStatus rs = Ipopt::Internal_Error;
+  auto solve = [&](bool same_structure) {
+    slot.app->Options()->SetStringValue("warm_start_same_structure", same_structure ? "yes" : "no");
+    try {
+      rs = same_structure ? slot.app->ReOptimizeTNLP(slot.nlp) : slot.app->OptimizeTNLP(slot.nlp);
+    } catch (const std::exception& e) {
+      rs = Ipopt::NonIpopt_Exception_Thrown;
+      out.message = std::string("solver exception: ") + e.what();
+    } catch (...) {  // Ipopt's own exceptions (e.g. a refused warm start) are not std::exception
+      rs = Ipopt::Unrecoverable_Exception;
+    }
+  };
+  solve(reuse);
+  if (reuse && (rs == Ipopt::Unrecoverable_Exception || rs == Ipopt::NonIpopt_Exception_Thrown ||
+                rs == Ipopt::Internal_Error)) {
+    // Re-solving on the kept structure failed: build it anew once.
+    const Eigen::VectorXd w0 = nlp->start, zl0 = nlp->start_zl, zu0 = nlp->start_zu, l0 = nlp->start_lambda;
+    const bool mult = nlp->start_has_multipliers;
+    nlp->setProblem(p);
+    nlp->start = w0;
+    nlp->start_zl = zl0;
+    nlp->start_zu = zu0;
+    nlp->start_lambda = l0;
+    nlp->start_has_multipliers = mult;
+    nlp->feasibility_tolerance = std::max(10.0 * settings_.constraint_tolerance, 1e-6);
+    nlp->deadline = deadline;
+    nlp->cancel = &cancel_;
+    solve(false);
+  }
+  slot.structure_ready = nlp->outcome.finalized && nlp->outcome.iterations > 0;
   const auto& oc = nlp->outcome;
   out.iterations = oc.iterations;
   out.kkt_error = oc.kkt_error;
@@ -484,7 +516,8 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
   } else {
     out.status = timeout ? PlanStatus::kTimeoutNoFeasible : PlanStatus::kFailedNoFeasible;
   }
-  out.message = std::string("Ipopt return status ") + std::to_string(static_cast<int>(rs));
+  out.message = (out.message.empty() ? std::string() : out.message + "; ") + "Ipopt return status " +
+                std::to_string(static_cast<int>(rs));
 
   if (sol != nullptr) {
     out.x.resize(static_cast<size_t>(N + 1));

@@ -432,8 +432,8 @@ void PlannerNlp::variableScaling(double* d) const {
   for (int k = 0; k <= p_.N; ++k) {
     const int b = blockIndex(k);
     for (int i = 0; i < 3; ++i) {
-      d[b + 3 + i] = 1.0 / p_.velocity_max(i);
-      d[b + 10 + i] = 1.0 / p_.omega_max(i);
+      d[b + 3 + i] = 1.0 / p_.velocity_scale(i);
+      d[b + 10 + i] = 1.0 / p_.omega_scale(i);
       d[b + kU + i] = 1.0 / p_.force_max(i);
       d[b + kU + 3 + i] = 1.0 / p_.torque_max(i);
     }

@@ -165,12 +165,18 @@ TEST_F(IssPlannerTest, CancelFromAnotherThreadStopsTheSolve) {
       << toString(p.status);
   EXPECT_LT(p.solve_time_s, settings.wall_time_budget_s);
   EXPECT_LT(p.iterations, settings.max_iterations);
-  // A cancel request made before a plan starts does not stop it: plan() clears it on entry.
+  // A cancel made before a plan starts is not lost: that plan stops at once; after
+  // resetCancel() plans run normally.
   settings.tolerance = 1e-6;
   settings.constraint_tolerance = 1e-6;
   settings.max_iterations = 400;
   LocalPlanner fresh(settings);
   fresh.cancel();
+  const LocalPlan stopped = fresh.plan(iss::issRequest(scenario, reference, 0.0));
+  EXPECT_TRUE(stopped.status == PlanStatus::kTimeoutFeasible || stopped.status == PlanStatus::kTimeoutNoFeasible)
+      << toString(stopped.status);
+  EXPECT_LE(stopped.iterations, 1);
+  fresh.resetCancel();
   const LocalPlan q = fresh.plan(iss::issRequest(scenario, reference, 0.0));
   EXPECT_EQ(q.status, PlanStatus::kSolved) << toString(q.status);
 }
@@ -299,6 +305,29 @@ TEST_F(IssPlannerTest, PlansFromAStartLeavingTheBoundsFasterThanItCanBrake) {
               toString(p.status), p.relaxed_bound_nodes, scenario.world.bounds.min(1) - y_min);
   EXPECT_TRUE(scenario.world.bounds.contains(p.x.back().segment<3>(model::kPos)));
   expectWithinInputBounds(p);
+}
+
+TEST_F(IssPlannerTest, WarmSolveStoppedAtTheFirstIterationDoesNotBreakLaterWarmPlans) {
+  LocalPlanner planner(settings);
+  PlanRequest req = iss::issRequest(scenario, reference, 0.0);
+  const LocalPlan cold = planner.plan(req);
+  ASSERT_EQ(cold.status, PlanStatus::kSolved) << toString(cold.status);
+  // The first warm solve is cancelled before Ipopt has factorised anything.
+  planner.cancel();
+  req.t0_s = settings.dt_s;
+  req.x0 = cold.x[1];
+  const LocalPlan stopped = planner.plan(req);
+  EXPECT_FALSE(stopped.status == PlanStatus::kSolved) << toString(stopped.status);
+  planner.resetCancel();
+  // Later plans still solve: step 2 starts cold (the stopped plan left no usable warm start),
+  // steps 3 and 4 are the warm application's first re-solves after its stopped first solve.
+  for (int step = 2; step <= 4; ++step) {
+    req.t0_s = step * settings.dt_s;
+    req.x0 = cold.x[static_cast<size_t>(step)];
+    const LocalPlan p = planner.plan(req);
+    EXPECT_EQ(p.status, PlanStatus::kSolved) << "step " << step << ": " << toString(p.status) << " " << p.message;
+    if (step >= 3) EXPECT_TRUE(p.warm_started) << "step " << step;
+  }
 }
 
 TEST_F(IssPlannerTest, RejectsInvalidRequests) {

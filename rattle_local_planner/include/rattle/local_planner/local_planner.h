@@ -120,10 +120,11 @@ class LocalPlanner {
   LocalPlan plan(const PlanRequest& req);
   /// Forgets the previous solution (next plan is a cold start).
   void resetWarmStart();
-  /// Asks a plan() running on another thread to stop at its next iteration (it then returns as
-  /// on a timeout: the best feasible iterate, or none). Thread-safe; the request is cleared when
-  /// the next plan() starts.
+  /// Asks plan() to stop at its next iteration (it then returns as on a timeout: the best
+  /// feasible iterate, or none). Thread-safe. The request stays until resetCancel(), so a cancel
+  /// that arrives just before plan() starts is not lost; plans made meanwhile stop at once.
   void cancel() { cancel_.store(true); }
+  void resetCancel() { cancel_.store(false); }
   const LocalPlannerSettings& settings() const { return settings_; }
   /// Gamma that plan() would use for this request.
   Theta gammaFor(const PlanRequest& req) const;

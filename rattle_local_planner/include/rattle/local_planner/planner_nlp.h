@@ -56,6 +56,9 @@ struct NlpProblem {
   Vec3 position_min{Vec3::Constant(-1e19)}, position_max{Vec3::Constant(1e19)};
   Vec3 velocity_max{Vec3::Constant(1e19)}, omega_max{Vec3::Constant(1e19)};
   Vec3 force_max{Vec3::Constant(0.15)}, torque_max{Vec3::Constant(0.015)};
+  /// Ranges for Ipopt's variable scaling (the settings' limits; not widened by x_0, so that a
+  /// re-solved structure keeps valid scaling).
+  Vec3 velocity_scale{Vec3::Constant(0.1)}, omega_scale{Vec3::Constant(0.1745)};
 };
 
 class PlannerNlp : public Ipopt::TNLP {
@@ -73,6 +76,10 @@ class PlannerNlp : public Ipopt::TNLP {
   void setProblem(const NlpProblem& p);
 
   int numVariables() const { return n_; }
+  /// Number of variables of the NLP that `p` would give.
+  static int numVariablesFor(const NlpProblem& p) {
+    return (p.N + 1) * kBlock + kNf + 3 * p.N * static_cast<int>(p.obstacles.size());
+  }
   int numConstraints() const { return m_; }
   int blockIndex(int k) const { return k * kBlock; }
   /// The scaled Fisher entries of the whole plan, f.
