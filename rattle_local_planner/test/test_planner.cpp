@@ -152,12 +152,8 @@ TEST_F(IssPlannerTest, CancelFromAnotherThreadStopsTheSolve) {
   settings.max_iterations = 100000;
   LocalPlanner planner(settings);
   LocalPlan p;
-  std::atomic<bool> started{false};
-  std::thread solver([&] {
-    started = true;
-    p = planner.plan(iss::issRequest(scenario, reference, 0.0));
-  });
-  while (!started) std::this_thread::yield();
+  std::thread solver([&] { p = planner.plan(iss::issRequest(scenario, reference, 0.0)); });
+  // Whether the cancel arrives before or during the solve, the solve stops (the request persists).
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   planner.cancel();
   solver.join();
