@@ -322,7 +322,9 @@ TEST_F(IssPlannerTest, WarmSolveStoppedAtTheFirstIterationDoesNotBreakLaterWarmP
     req.x0 = cold.x[static_cast<size_t>(step)];
     const LocalPlan p = planner.plan(req);
     EXPECT_EQ(p.status, PlanStatus::kSolved) << "step " << step << ": " << toString(p.status) << " " << p.message;
-    if (step >= 3) EXPECT_TRUE(p.warm_started) << "step " << step;
+    if (step >= 3) {
+      EXPECT_TRUE(p.warm_started) << "step " << step;
+    }
   }
 }
 
