@@ -7,7 +7,7 @@ SCENARIO ?= $(ROOT)/config/scenarios/iss_astronaut_replan.yaml
 # in simulated time (a 4 s local-planner budget is 8 s of mission at RTF 2).
 RTF ?= 1
 
-.PHONY: deps build demo test bench rviz cores clean
+.PHONY: deps build demo test bench rviz cores cores-arm64 test-cores-arm64 bench-cores-arm64 clean
 
 deps:
 	@$(ROOT)/scripts/install-deps.sh
@@ -32,6 +32,25 @@ rviz: build
 cores: deps
 	@cmake -S $(ROOT) -B $(ROOT)/.ws/cores -DRATTLE_CORES_ONLY=ON -DCMAKE_BUILD_TYPE=Release $(CORES_FLAGS)
 	@cmake --build $(ROOT)/.ws/cores -j$$(nproc)
+
+# The cores, their gtests and benchmarks cross-built for arm64 (aarch64) into .ws/cores-arm64,
+# against a private sysroot of Debian arm64 packages (.ws/sysroot-arm64; nothing arm64 is installed).
+# CORES_ARM64_JOBS parallel compile jobs (default 1).
+CORES_ARM64_JOBS ?= 1
+cores-arm64:
+	@$(ROOT)/scripts/install-deps.sh $(ROOT)/scripts/apt-cross-packages.txt
+	@$(ROOT)/scripts/fetch-arm64-sysroot.sh
+	@cmake -S $(ROOT) -B $(ROOT)/.ws/cores-arm64 -DRATTLE_CORES_ONLY=ON -DCMAKE_BUILD_TYPE=Release \
+	  -DCMAKE_TOOLCHAIN_FILE=$(ROOT)/cmake/toolchain-aarch64.cmake
+	@cmake --build $(ROOT)/.ws/cores-arm64 -j$(CORES_ARM64_JOBS)
+
+# Every core gtest of the arm64 build under qemu-aarch64-static; last line `N passed, M failed`.
+test-cores-arm64: cores-arm64
+	@$(ROOT)/scripts/run-tests-arm64.sh
+
+# The arm64 benchmarks under qemu (emulated timings) into results/bench-arm64.
+bench-cores-arm64: cores-arm64
+	@$(ROOT)/scripts/run-bench-arm64.sh
 
 clean:
 	rm -rf $(ROOT)/.ws $(ROOT)/results
