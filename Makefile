@@ -42,7 +42,7 @@ cores-arm64:
 	@$(ROOT)/scripts/fetch-arm64-sysroot.sh
 	@cmake -S $(ROOT) -B $(ROOT)/.ws/cores-arm64 -DRATTLE_CORES_ONLY=ON -DCMAKE_BUILD_TYPE=Release \
 	  -DCMAKE_TOOLCHAIN_FILE=$(ROOT)/cmake/toolchain-aarch64.cmake
-	@cmake --build $(ROOT)/.ws/cores-arm64 -j$(CORES_ARM64_JOBS)
+	@cmake --build $(ROOT)/.ws/cores-arm64 -j$(CORES_ARM64_JOBS) -- --no-print-directory
 
 # Every core gtest of the arm64 build under qemu-aarch64-static; last line `N passed, M failed`.
 test-cores-arm64: cores-arm64

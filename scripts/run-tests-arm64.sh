@@ -15,9 +15,8 @@ rm -rf "$results"
 mkdir -p "$results"
 start=$(date +%s)
 echo "[test-arm64] running the core gtests under qemu-aarch64 (emulated timings)"
-ctest --test-dir "$build" --timeout "${RATTLE_ARM64_TEST_TIMEOUT:-3600}" --output-on-failure \
-  > "$build/test.log" 2>&1
-grep -E '^ *[0-9]+/[0-9]+ Test|tests passed|tests failed' "$build/test.log"
+ctest --test-dir "$build" --timeout "${RATTLE_ARM64_TEST_TIMEOUT:-3600}" --output-on-failure 2>&1 |
+  tee "$build/test.log" | grep --line-buffered -E '^ *[0-9]+/[0-9]+ Test|tests passed|tests failed'
 # A test that crashed or timed out leaves no XML: count it as a failure.
 extra=0
 for t in $(ctest --test-dir "$build" -N | sed -n 's/^ *Test *#[0-9]*: *//p'); do
