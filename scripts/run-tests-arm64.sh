@@ -15,7 +15,7 @@ rm -rf "$results"
 mkdir -p "$results"
 start=$(date +%s)
 echo "[test-arm64] running the core gtests under qemu-aarch64 (emulated timings)"
-ctest --test-dir "$build" --timeout "${RATTLE_ARM64_TEST_TIMEOUT:-3600}" --output-on-failure 2>&1 |
+ctest --test-dir "$build" --timeout "${RATTLE_ARM64_TEST_TIMEOUT:-900}" --output-on-failure 2>&1 |
   tee "$build/test.log" | grep --line-buffered -E '^ *[0-9]+/[0-9]+ Test|tests passed|tests failed'
 # A test that crashed or timed out leaves no XML: count it as a failure.
 extra=0
