@@ -11,10 +11,10 @@ import unittest
 import rospy
 import rostest
 from nav_msgs.msg import Odometry
-from rattle.msg import LocalPlanInfo, NodeStatus, ParameterEstimate, Trajectory, TrajectoryPoint
+from rattle.msg import LocalPlanInfo, NodeStatus, ParameterEstimate, Trajectory
 
-Q = (0.0, 0.0, -0.7071068, 0.7071068)  # x, y, z, w
-START = (10.8, -9.6, 4.8)
+from local_planner_test_msgs import START, estimate, global_plan, odometry, wait_for
+
 SHIFT_X = 0.02  # m: odometry moved during the first solve
 VAR_M_FIRST, VAR_M_SECOND = 15.0, 12.0  # kg^2: mass variance of the estimate before / during the first solve
 DONE = ("planning", "fallback")
@@ -46,55 +46,12 @@ class LocalPlannerAsyncTest(unittest.TestCase):
             self.statuses.append(m)
 
     def _odom(self, frame="world"):
-        m = Odometry()
-        m.header.stamp = rospy.Time.now()
-        m.header.frame_id = frame
-        m.child_frame_id = "body"
         with self.lock:
-            m.pose.pose.position.x = self.x
-        m.pose.pose.position.y, m.pose.pose.position.z = START[1], START[2]
-        o = m.pose.pose.orientation
-        o.x, o.y, o.z, o.w = Q
-        return m
+            x = self.x
+        return odometry((x, START[1], START[2]), frame)
 
     def _publish_odom(self, _):
         self.odom_pub.publish(self._odom())
-
-    def _estimate(self, var_m, mass=15.0):
-        m = ParameterEstimate()
-        m.header.stamp = rospy.Time.now()
-        m.mass = mass
-        m.inertia = [0.1, 0.1, 0.1]
-        cov = [0.0] * 16
-        for i, v in enumerate([var_m, 0.005, 0.005, 0.005]):
-            cov[5 * i] = v
-        m.covariance = cov
-        return m
-
-    def _global_plan(self, speed=0.01):
-        m = Trajectory()
-        m.header.stamp = rospy.Time.now()
-        m.header.frame_id = "world"
-        m.source = "global"
-        for i in range(60):
-            p = TrajectoryPoint()
-            p.time_from_start = rospy.Duration(0.5 * i)
-            p.position.x = START[0] - speed * 0.5 * i
-            p.position.y = START[1] + speed * 0.5 * i
-            p.position.z = START[2]
-            p.velocity.x, p.velocity.y = -speed, speed
-            p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = Q
-            m.points.append(p)
-        return m
-
-    def _wait(self, cond, timeout):
-        end = rospy.Time.now() + rospy.Duration(timeout)
-        while not rospy.is_shutdown() and rospy.Time.now() < end:
-            with self.lock:
-                if cond():
-                    return True
-            rospy.sleep(0.02)
-        return False
 
     def _phases(self):
         """The status sequence from the first 'solving' on, as (status, inputs_rejected)."""
@@ -105,22 +62,22 @@ class LocalPlannerAsyncTest(unittest.TestCase):
 
     def test_inputs_handled_during_solve_and_replan_after(self):
         rospy.sleep(1.0)
-        self.est_pub.publish(self._estimate(VAR_M_FIRST))
+        self.est_pub.publish(estimate(VAR_M_FIRST))
         rospy.sleep(0.5)
-        self.plan_pub.publish(self._global_plan())
-        self.assertTrue(self._wait(lambda: any(m.status == "solving" for m in self.statuses), 30.0),
+        self.plan_pub.publish(global_plan())
+        self.assertTrue(wait_for(self.lock, lambda: any(m.status == "solving" for m in self.statuses), 30.0),
                         "no 'solving' status after a global plan")
         rejected_at_start = self._phases()[0][1]
 
         # While the first solve runs: two bad inputs, a new estimate, moved odometry, a new global plan.
-        self.est_pub.publish(self._estimate(VAR_M_SECOND, mass=float("nan")))
+        self.est_pub.publish(estimate(VAR_M_SECOND, mass=float("nan")))
         self.odom_pub.publish(self._odom(frame="map"))
         rospy.sleep(0.2)
-        self.est_pub.publish(self._estimate(VAR_M_SECOND))
+        self.est_pub.publish(estimate(VAR_M_SECOND))
         with self.lock:
             self.x = START[0] + SHIFT_X
         rospy.sleep(0.3)  # a few odometry messages at the new position
-        self.plan_pub.publish(self._global_plan(speed=0.012))
+        self.plan_pub.publish(global_plan(speed=0.012))
         with self.lock:
             in_flight = len(self.plans) == 0 and all(m.status not in DONE for m in self.statuses)
         self.assertTrue(in_flight, "the first solve ended before the inputs were sent (inconclusive)")
@@ -128,8 +85,8 @@ class LocalPlannerAsyncTest(unittest.TestCase):
         # The first solve ends: its status already counts the rejections made during it, so the
         # callbacks ran while it was solving (a node solving in its callback thread would count
         # them only after publishing).
-        self.assertTrue(self._wait(lambda: len(self.plans) >= 1 and len(self.infos) >= 1, 60.0), "no first plan")
-        self.assertTrue(self._wait(lambda: any(st in DONE for st, _ in self._phases()), 10.0), "no status with plan")
+        self.assertTrue(wait_for(self.lock, lambda: len(self.plans) >= 1 and len(self.infos) >= 1, 60.0), "no first plan")
+        self.assertTrue(wait_for(self.lock, lambda: any(st in DONE for st, _ in self._phases()), 10.0), "no status with plan")
         phases = self._phases()
         first_done = next(p for p in phases if p[0] in DONE)
         self.assertGreaterEqual(first_done[1], rejected_at_start + 2,
@@ -142,14 +99,14 @@ class LocalPlannerAsyncTest(unittest.TestCase):
 
         # The global plan received during the solve: a re-plan right after (no timer: period 100 s),
         # with the newest estimate and odometry.
-        self.assertTrue(self._wait(lambda: len(self.plans) >= 2 and len(self.infos) >= 2, 60.0), "no re-plan")
+        self.assertTrue(wait_for(self.lock, lambda: len(self.plans) >= 2 and len(self.infos) >= 2, 60.0), "no re-plan")
         with self.lock:
             plan2, info2 = self.plans[1], self.infos[1]
         self.assertEqual(info2.plan_id, plan1.plan_id + 1)
         self.assertAlmostEqual(info2.prior_variance[0], VAR_M_SECOND, places=9)
         self.assertAlmostEqual(plan2.points[0].position.x, START[0] + SHIFT_X, places=6)
         self.assertTrue(math.isfinite(info2.fisher_diag[0]))
-        self.assertTrue(self._wait(lambda: [st for st, _ in self._phases()].count("solving") >= 2, 10.0))
+        self.assertTrue(wait_for(self.lock, lambda: [st for st, _ in self._phases()].count("solving") >= 2, 10.0))
         order = [st for st, _ in self._phases()]
         self.assertEqual(order[0], "solving")
         self.assertIn(order[1], DONE)

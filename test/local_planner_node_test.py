@@ -8,10 +8,10 @@ import unittest
 import rospy
 import rostest
 from nav_msgs.msg import Odometry
-from rattle.msg import LocalPlanInfo, NodeStatus, ParameterEstimate, Trajectory, TrajectoryPoint
+from rattle.msg import LocalPlanInfo, NodeStatus, ParameterEstimate, Trajectory
 
-Q = (0.0, 0.0, -0.7071068, 0.7071068)  # x, y, z, w
-START = (10.8, -9.6, 4.8)
+from local_planner_test_msgs import START, estimate, global_plan, odometry, wait_for
+
 
 
 class LocalPlannerNodeTest(unittest.TestCase):
@@ -37,57 +37,14 @@ class LocalPlannerNodeTest(unittest.TestCase):
             self.status = m
 
     def _publish_odom(self, _):
-        m = Odometry()
-        m.header.stamp = rospy.Time.now()
-        m.header.frame_id = "world"
-        m.child_frame_id = "body"
-        m.pose.pose.position.x, m.pose.pose.position.y, m.pose.pose.position.z = START
-        o = m.pose.pose.orientation
-        o.x, o.y, o.z, o.w = Q
-        self.odom_pub.publish(m)
-
-    def _estimate(self, mass=15.0):
-        m = ParameterEstimate()
-        m.header.stamp = rospy.Time.now()
-        m.mass = mass
-        m.inertia = [0.1, 0.1, 0.1]
-        cov = [0.0] * 16
-        for i, v in enumerate([15.0, 0.005, 0.005, 0.005]):
-            cov[5 * i] = v
-        m.covariance = cov
-        return m
-
-    def _global_plan(self, rows=60):
-        m = Trajectory()
-        m.header.stamp = rospy.Time.now()
-        m.header.frame_id = "world"
-        m.source = "global"
-        for i in range(rows):  # towards the first slalom corner at 0.02 m/s
-            p = TrajectoryPoint()
-            p.time_from_start = rospy.Duration(0.5 * i)
-            p.position.x = START[0] - 0.01 * 0.5 * i
-            p.position.y = START[1] + 0.01 * 0.5 * i
-            p.position.z = START[2]
-            p.velocity.x, p.velocity.y = -0.01, 0.01
-            p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = Q
-            m.points.append(p)
-        return m
-
-    def _wait(self, cond, timeout):
-        end = rospy.Time.now() + rospy.Duration(timeout)
-        while not rospy.is_shutdown() and rospy.Time.now() < end:
-            with self.lock:
-                if cond():
-                    return True
-            rospy.sleep(0.05)
-        return False
+        self.odom_pub.publish(odometry(START))
 
     def test_plans_on_new_global_plan_and_rejects_bad_input(self):
         rospy.sleep(1.0)
-        self.est_pub.publish(self._estimate())
+        self.est_pub.publish(estimate())
         rospy.sleep(0.5)
-        self.plan_pub.publish(self._global_plan())
-        self.assertTrue(self._wait(lambda: len(self.plans) >= 1 and len(self.infos) >= 1, 30.0), "no local plan")
+        self.plan_pub.publish(global_plan())
+        self.assertTrue(wait_for(self.lock, lambda: len(self.plans) >= 1 and len(self.infos) >= 1, 30.0, 0.05), "no local plan")
         with self.lock:
             plan, info = self.plans[-1], self.infos[-1]
         self.assertEqual(plan.source, "local", info.status + " " + info.message)
@@ -102,7 +59,7 @@ class LocalPlannerNodeTest(unittest.TestCase):
 
         with self.lock:
             rejected_before = self.status.inputs_rejected if self.status else 0
-        bad = self._estimate(mass=float("nan"))
+        bad = estimate(mass=float("nan"))
         self.est_pub.publish(bad)
         empty = Trajectory()
         empty.header.stamp = rospy.Time.now()
@@ -110,12 +67,12 @@ class LocalPlannerNodeTest(unittest.TestCase):
         self.plan_pub.publish(empty)
         # The rejections are counted in the next status message; trigger one with a valid plan.
         rospy.sleep(0.5)
-        self.est_pub.publish(self._estimate())
+        self.est_pub.publish(estimate())
         rospy.sleep(0.3)
         n_plans = len(self.plans)
-        self.plan_pub.publish(self._global_plan())
-        self.assertTrue(self._wait(lambda: len(self.plans) > n_plans, 30.0), "no replan")
-        self.assertTrue(self._wait(lambda: self.status is not None and self.status.inputs_rejected >= rejected_before + 2,
+        self.plan_pub.publish(global_plan())
+        self.assertTrue(wait_for(self.lock, lambda: len(self.plans) > n_plans, 30.0), "no replan")
+        self.assertTrue(wait_for(self.lock, lambda: self.status is not None and self.status.inputs_rejected >= rejected_before + 2,
                                    5.0), "rejections not counted")
         with self.lock:
             self.assertTrue(math.isfinite(self.infos[-1].fisher_diag[0]))
