@@ -47,6 +47,7 @@ add_subdirectory(rattle_estimator)
 add_subdirectory(rattle_tube_mpc)
 add_subdirectory(rattle_global_planner)
 add_subdirectory(rattle_local_planner)
+add_subdirectory(rattle_mission)  # flight-loop glue and the in-process runner, above the components
 
 if(NOT RATTLE_CORES_ONLY)
   install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
@@ -62,4 +63,4 @@ endif()
 # The whole loop in one process (no ROS): sim -> estimator -> planners -> controller -> sim.
 rattle_add_gtest(rattle_mission_in_process_test
   SOURCES test/test_mission_in_process.cpp
-  DEPS rattle_sim rattle_estimator rattle_global_planner rattle_local_planner rattle_tube_mpc)
+  DEPS rattle_mission)

@@ -6,8 +6,12 @@ SCENARIO ?= $(ROOT)/config/scenarios/iss_astronaut_replan.yaml
 # Simulated seconds per wall second for the demo. Above 1 the planners' wall-clock budgets stretch
 # in simulated time (a 4 s local-planner budget is 8 s of mission at RTF 2).
 RTF ?= 1
+# make mission: seeds (1-20, 3, 1,4,7), weighting (none | covariance | fixed; empty: the scenario's), output dir.
+SEEDS ?= 1
+WEIGHTING ?=
+OUT ?= $(ROOT)/results/mission
 
-.PHONY: deps build demo test bench rviz cores cores-arm64 test-cores-arm64 bench-cores-arm64 clean
+.PHONY: deps build demo test bench mission rviz cores cores-arm64 test-cores-arm64 bench-cores-arm64 clean
 
 deps:
 	@$(ROOT)/scripts/install-deps.sh
@@ -23,6 +27,10 @@ test: deps
 
 bench: build
 	@$(ROOT)/scripts/run-bench.sh
+
+# The mission in one process (no ROS), in simulated time: OUT/runs.json and one JSON per run.
+mission: build
+	@$(ROOT)/scripts/run-mission.sh "$(SCENARIO)" "$(SEEDS)" "$(WEIGHTING)" "$(OUT)"
 
 rviz: build
 	@$(ROOT)/scripts/install-deps.sh $(ROOT)/scripts/apt-viz-packages.txt

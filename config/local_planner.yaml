@@ -26,13 +26,12 @@ information:
   accel_sigma: 2.236e-3       # m/s^2, the estimator's accelerometer noise (variance 5e-6)
   omega_sigma: 1.581e-2       # rad/s, the estimator's gyro noise (variance 2.5e-4)
   measurement_rate_hz: 62.5   # samples per second used by the estimator
-  weighting:                  # CovarWeight (paper, Fig. "algo"); flight values
-    mode: covariance          # none | covariance | fixed
+  weighting:                  # CovarWeight (paper, Fig. "algo"); flight values. The mode (none | covariance |
+                              # fixed) and a fixed Gamma are the scenario's information_weighting block.
     alpha: 2.2
     beta: 5.0
     variance_floor: [0.03, 1.0e-4, 1.0e-4, 1.0e-4]   # sigma_n on the variances of [m, Ixx, Iyy, Izz]
     gamma0: [50.0, 20.0, 20.0, 20.0]
-    fixed_gamma: [50.0, 20.0, 20.0, 20.0]            # mode fixed only
 solver:
   max_iterations: 400
   tolerance: 1.0e-6           # Ipopt tol

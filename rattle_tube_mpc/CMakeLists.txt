@@ -21,9 +21,10 @@ if(RATTLE_TUBE_IPOPT_FOUND)
   target_link_libraries(rattle_bench_tube_mpc ${RATTLE_TUBE_IPOPT_LINK_LIBRARIES})
 endif()
 
+# The node calls the flight loop's glue (rattle_mission, defined after the components).
 rattle_add_node(rattle_tube_mpc_node
   SOURCES node/tube_mpc_node.cpp node/tube_mpc_conversions.cpp
-  DEPS rattle_tube_mpc)
+  DEPS rattle_tube_mpc rattle_mission)
 
 # Separate binary: it replaces the global operator new to count heap allocations.
 rattle_add_gtest(rattle_tube_mpc_alloc_test SOURCES test/test_no_alloc.cpp DEPS rattle_tube_mpc)

@@ -17,12 +17,14 @@
 #include <rattle/LocalPlanInfo.h>
 #include <rattle/ParameterEstimate.h>
 #include <rattle/Trajectory.h>
+#include <rattle/TubeStatus.h>
 #include <ros/ros.h>
 #include <string>
 #include <thread>
 #include <visualization_msgs/MarkerArray.h>
 
 #include "rattle/local_planner/local_planner.h"
+#include "rattle/mission/glue.h"
 #include "rattle/model/rigid_body.h"
 #include "rattle/model/scenario.h"
 #include "rattle/msgs/conversions.h"
@@ -45,6 +47,7 @@ constexpr const char* kWhyGlobalPlan = "new global plan";
 /// A validated global plan, immutable once stored (shared between the callbacks and the worker).
 struct GlobalPlan {
   ReferenceTrajectory ref;
+  model::Trajectory trajectory;  ///< with the plan's inputs, for the fallback segment
   bool has_attitude{true};
   rattle::Trajectory msg;
 };
@@ -58,16 +61,19 @@ struct Snapshot {
   model::Theta theta{model::Theta::Zero()};
   model::Mat4 covariance{model::Mat4::Identity()};
   model::World world;
+  model::Vec3 tube_extent_world{model::Vec3::Zero()};
 };
 
 class LocalPlannerNode {
  public:
   LocalPlannerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
-      : settings_(msgs::loadOrDie<LocalPlannerSettings>(kNodeName, [&] {
-          return LocalPlannerSettings::load(msgs::requireStringParam(pnh, "config"));
-        })),
-        scenario_(msgs::loadOrDie<model::Scenario>(kNodeName, [&] {
+      : scenario_(msgs::loadOrDie<model::Scenario>(kNodeName, [&] {
           return model::Scenario::load(msgs::requireStringParam(pnh, "scenario"));
+        })),
+        settings_(msgs::loadOrDie<LocalPlannerSettings>(kNodeName, [&] {
+          LocalPlannerSettings s = LocalPlannerSettings::load(msgs::requireStringParam(pnh, "config"));
+          s.applyScenario(scenario_);  // the mission's information weighting
+          return s;
         })),
         planner_(settings_),
         status_(nh, kNodeName) {
@@ -93,6 +99,7 @@ class LocalPlannerNode {
     estimate_sub_ = nh.subscribe(names::kEstimate, 5, &LocalPlannerNode::onEstimate, this);
     odom_sub_ = nh.subscribe(names::kOdom, 20, &LocalPlannerNode::onOdom, this);
     obstacles_sub_ = nh.subscribe(names::kObstacles, 2, &LocalPlannerNode::onObstacles, this);
+    tube_sub_ = nh.subscribe(names::kTubeStatus, 2, &LocalPlannerNode::onTubeStatus, this);
     replan_timer_ = nh.createTimer(ros::Duration(replan_period_s_), [this](const ros::TimerEvent&) { request("period"); });
     ROS_INFO("%s: %s; replan every %.1f s (solves on a worker thread)", kNodeName, settings_.summary().c_str(),
              replan_period_s_);
@@ -159,6 +166,16 @@ class LocalPlannerNode {
     world_.obstacles = std::move(obs);
   }
 
+  /// The tube's current position extents: the plan keeps them as extra margin (robust world).
+  void onTubeStatus(const rattle::TubeStatus& m) {
+    std::lock_guard<std::mutex> lk(mu_);
+    const model::Vec3 z(m.z_position[0], m.z_position[1], m.z_position[2]);
+    if (!z.allFinite() || (z.array() < 0.0).any() || z.maxCoeff() > 1.0) {
+      return rejects_.reject("tube status", "position extents not finite, negative or above 1 m");
+    }
+    tube_extent_world_ = z;
+  }
+
   void onGlobalPlan(const rattle::Trajectory& m) {
     // Parsed outside the lock (the frame is fixed after construction), stored under it.
     if (m.points.empty()) return reject("global plan", "empty plan");
@@ -177,6 +194,15 @@ class LocalPlannerNode {
       if (!std::isfinite(t) || !x.allFinite()) return reject("global plan", "non-finite row");
       if (!g->ref.empty() && t <= g->ref.endTime()) continue;  // repeated time at a segment join: keep the first
       g->ref.add(t, x);
+      model::TrajectoryPoint tp;
+      tp.t_s = t;
+      tp.r_world = x.segment<3>(model::kPos);
+      tp.v_world = x.segment<3>(model::kVel);
+      tp.q_world_body = q;
+      tp.omega_body = x.segment<3>(model::kOmega);
+      tp.force_world = msgs::fromMsg(p.force_world);
+      tp.torque_body = msgs::fromMsg(p.torque_body);
+      g->trajectory.add(tp);
     }
     g->msg = m;
     {
@@ -242,7 +268,7 @@ class LocalPlannerNode {
       req.theta_hat = snap.theta;
       req.covariance = snap.covariance;
       req.reference = &ref;
-      req.world = snap.world;
+      req.world = mission::robustWorld(snap.world, snap.tube_extent_world);
       LocalPlan plan;
       try {
         plan = planner_.plan(req);
@@ -293,6 +319,7 @@ class LocalPlannerNode {
     s->theta = theta_;
     s->covariance = covariance_;
     s->world = world_;
+    s->tube_extent_world = tube_extent_world_;
     return "";
   }
 
@@ -318,34 +345,19 @@ class LocalPlannerNode {
     out.source = ok ? "local" : "fallback";
     out.plan_id = ++plan_id_;
     const int N = settings_.horizon_steps;
-    // Fallback: the global plan's segment from the global-plan point nearest to the robot. Local
-    // plans leave the global plan on purpose (excitation), so the global plan's point at this time
-    // can be far away, and a controller steering straight to it may cut across an obstacle.
-    double t_fallback = req.t0_s;
-    if (!ok && !ref.empty()) {
-      const Eigen::Vector3d r0 = req.x0.segment<3>(model::kPos);
-      double best = std::numeric_limits<double>::infinity();
-      for (double tg = ref.startTime(); tg <= ref.endTime(); tg += 0.1) {
-        const double d = (ref.sample(tg).segment<3>(model::kPos) - r0).norm();
-        if (d < best) {
-          best = d;
-          t_fallback = tg;
-        }
-      }
-    }
-    for (int k = 0; k <= N; ++k) {
-      const double t = k * settings_.dt_s;
-      if (ok) {
+    if (ok) {
+      for (int k = 0; k <= N; ++k) {
         const model::Input u = k < N ? plan.u[static_cast<size_t>(k)] : model::Input::Zero();
-        out.points.push_back(point(t, plan.x[static_cast<size_t>(k)], u));
-      } else {  // the global plan's segment over the same horizon, with its own inputs
-        const model::State x = ref.sample(t_fallback + t);
-        model::Input u = model::Input::Zero();
-        const double tg = t_fallback + t - global.msg.header.stamp.toSec();
-        for (const auto& gp : global.msg.points) {
-          if (gp.time_from_start.toSec() <= tg) u << msgs::fromMsg(gp.force_body), msgs::fromMsg(gp.torque_body);
-        }
-        out.points.push_back(point(t, x, u));
+        out.points.push_back(point(k * settings_.dt_s, plan.x[static_cast<size_t>(k)], u));
+      }
+    } else {  // the global plan's segment from its point nearest to the robot (glue), with its own inputs
+      const model::Trajectory fb = mission::fallbackSegment(global.trajectory, req.x0.segment<3>(model::kPos),
+                                                            out.header.stamp.toSec(), N, settings_.dt_s);
+      for (const auto& p : fb.points) {
+        const model::State x = model::makeState(p.r_world, p.v_world, p.q_world_body, p.omega_body);
+        model::Input u;
+        u << p.q_world_body.conjugate() * p.force_world, p.torque_body;
+        out.points.push_back(point(p.t_s - out.header.stamp.toSec(), x, u));
       }
     }
     plan_pub_.publish(out);
@@ -401,14 +413,14 @@ class LocalPlannerNode {
   }
 
   // Fixed after construction.
-  LocalPlannerSettings settings_;
   model::Scenario scenario_;
+  LocalPlannerSettings settings_;
   double replan_period_s_{12.0};
   double max_state_age_s_{1.0};
   double slowdown_{1.0};
   std::string world_frame_;
   ros::Publisher plan_pub_, info_pub_, marker_pub_;
-  ros::Subscriber global_sub_, estimate_sub_, odom_sub_, obstacles_sub_;
+  ros::Subscriber global_sub_, estimate_sub_, odom_sub_, obstacles_sub_, tube_sub_;
   ros::Timer replan_timer_;
 
   // Worker thread only (and the constructor, before the worker starts).
@@ -426,6 +438,7 @@ class LocalPlannerNode {
   std::string pending_why_;
   msgs::RejectCounter rejects_;
   model::World world_;
+  model::Vec3 tube_extent_world_{model::Vec3::Zero()};
   model::State state_{model::State::Zero()};
   ros::Time state_stamp_;
   bool have_state_{false};

@@ -17,12 +17,6 @@ Eigen::VectorXd nonNegativeVector(const ConfigNode& n, const std::string& key, i
   return v;
 }
 
-CovarWeightSettings::Mode parseMode(const std::string& s) {
-  if (s == "none") return CovarWeightSettings::Mode::kNone;
-  if (s == "fixed") return CovarWeightSettings::Mode::kFixed;
-  return CovarWeightSettings::Mode::kCovariance;
-}
-
 }  // namespace
 
 LocalPlannerSettings LocalPlannerSettings::load(const std::string& file) {
@@ -63,12 +57,16 @@ LocalPlannerSettings LocalPlannerSettings::load(const std::string& file) {
   s.omega_sigma = inf.getPositive("omega_sigma");
   s.measurement_rate_hz = inf.getPositive("measurement_rate_hz");
   const ConfigNode cw = inf["weighting"];
-  s.weighting.mode = parseMode(cw.getEnum("mode", {"none", "covariance", "fixed"}));
   s.weighting.alpha = cw.getPositive("alpha");
   s.weighting.beta = cw.getNonNegative("beta");
   s.weighting.variance_floor = cw.getPositiveVector("variance_floor", 4);
   s.weighting.gamma0 = nonNegativeVector(cw, "gamma0", 4);
-  s.weighting.fixed_gamma = nonNegativeVector(cw, "fixed_gamma", 4);
+  for (const char* moved : {"mode", "fixed_gamma"}) {
+    if (cw.has(moved)) {
+      cw.fail(moved, "no such field here: the weighting mode and a fixed Gamma are the scenario's "
+                     "(information_weighting), see config/scenarios/README.md");
+    }
+  }
 
   const ConfigNode so = root["solver"];
   s.max_iterations = so.getInt("max_iterations");
@@ -81,6 +79,21 @@ LocalPlannerSettings LocalPlannerSettings::load(const std::string& file) {
   s.print_level = so.getInt("print_level");
   if (s.print_level < 0 || s.print_level > 12) so.fail("print_level", "an integer in [0, 12]");
   return s;
+}
+
+void LocalPlannerSettings::applyScenario(const model::Scenario& scenario) {
+  switch (scenario.information.mode) {
+    case model::InformationWeighting::Mode::kNone:
+      weighting.mode = CovarWeightSettings::Mode::kNone;
+      break;
+    case model::InformationWeighting::Mode::kCovariance:
+      weighting.mode = CovarWeightSettings::Mode::kCovariance;
+      break;
+    case model::InformationWeighting::Mode::kFixed:
+      weighting.mode = CovarWeightSettings::Mode::kFixed;
+      break;
+  }
+  weighting.fixed_gamma = scenario.information.fixed_gamma;
 }
 
 std::string LocalPlannerSettings::summary() const {

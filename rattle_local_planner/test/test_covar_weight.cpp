@@ -85,3 +85,42 @@ TEST(Settings, BadValueNamesFileAndField) {
     EXPECT_NE(std::string(e.what()).find("horizon.dt"), std::string::npos) << e.what();
   }
 }
+
+// The scenario's information_weighting reaches the planner: each mode gives the Gamma it names.
+TEST(Settings, ScenarioWeightingReachesThePlanner) {
+  auto s = LocalPlannerSettings::load(std::string(RATTLE_SOURCE_DIR) + "/config/local_planner.yaml");
+  rattle::model::Scenario sc =
+      rattle::model::Scenario::load(std::string(RATTLE_SOURCE_DIR) + "/config/scenarios/iss_two_walls.yaml");
+  const Theta wide_variance = (Theta() << 15.0, 5e-3, 5e-3, 5e-3).finished();  // well above the floors
+  sc.information.mode = rattle::model::InformationWeighting::Mode::kNone;
+  s.applyScenario(sc);
+  EXPECT_EQ(covarWeight(wide_variance, s.weighting), Theta::Zero());
+  sc.information.mode = rattle::model::InformationWeighting::Mode::kFixed;
+  sc.information.fixed_gamma << 1.0, 2.0, 3.0, 4.0;
+  s.applyScenario(sc);
+  EXPECT_EQ(covarWeight(wide_variance, s.weighting), sc.information.fixed_gamma);
+  EXPECT_EQ(covarWeight(Theta::Constant(1e-9), s.weighting), sc.information.fixed_gamma);  // not switched off
+  sc.information.mode = rattle::model::InformationWeighting::Mode::kCovariance;
+  s.applyScenario(sc);
+  const Theta g = covarWeight(wide_variance, s.weighting);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_GT(g(i), 0.0) << i;
+    EXPECT_LT(g(i), s.weighting.gamma0(i)) << i;
+  }
+  EXPECT_EQ(covarWeight(Theta::Constant(1e-9), s.weighting), Theta::Zero());  // below alpha x floor: off
+}
+
+TEST(Settings, WeightingModeInThePlannerFileIsRejected) {
+  const std::string file = ::testing::TempDir() + "/local_planner_mode.yaml";
+  {
+    YAML::Node root = YAML::LoadFile(std::string(RATTLE_SOURCE_DIR) + "/config/local_planner.yaml");
+    root["information"]["weighting"]["mode"] = "none";
+    std::ofstream(file) << root;
+  }
+  try {
+    LocalPlannerSettings::load(file);
+    FAIL() << "expected ConfigError";
+  } catch (const rattle::model::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("information.weighting.mode"), std::string::npos) << e.what();
+  }
+}

@@ -27,6 +27,7 @@ bool fromMsg(const rattle::Trajectory& m, const Eigen::Quaterniond& default_q, t
     q.q_world_body = quat;
     q.omega_body = msgs::fromMsg(p.angular_velocity);
     q.force_world = msgs::fromMsg(p.force_world);
+    q.torque_body = msgs::fromMsg(p.torque_body);
     plan->points.push_back(q);
   }
   return plan->valid(why);

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <memory>
 
+#include "rattle/mission/glue.h"
 #include "rattle/model/rigid_body.h"
 #include "rattle/model/scenario.h"
 #include "rattle/msgs/conversions.h"
@@ -37,15 +38,15 @@ class TubeMpcNode {
     scenario_ =
         msgs::loadOrDie<model::Scenario>("rattle_tube_mpc_node", [&] { return model::Scenario::load(scenario_file); });
     world_frame_ = scenario_.world.frame_id;
-    force_max_body_ = scenario_.robot.planning_force_max;
-    torque_max_body_ = scenario_.robot.planning_torque_max;
+    limits_.force_max_body = scenario_.robot.planning_force_max;
+    limits_.torque_max_body = scenario_.robot.planning_torque_max;
     pd_.kp = settings_.attitude_kp;
     pd_.kd = settings_.attitude_kd;
-    pd_.torque_norm_max = std::min(settings_.torque_norm_max_Nm, torque_max_body_.minCoeff());
-    mpc_ = std::make_unique<tmpc::TubeMpc>(settings_, tmpc::worldForceLimit(settings_, force_max_body_));
+    pd_.torque_norm_max = settings_.torque_norm_max_Nm;
+    mpc_ = std::make_unique<tmpc::TubeMpc>(settings_, tmpc::worldForceLimit(settings_, limits_.force_max_body));
     timer_.setDeadline(settings_.dt_s);
     timer_.setSlowdown(msgs::slowdownParam(pnh));
-    hold_q_ = scenario_.start.world_q_body;
+    selector_.setHold(scenario_.start.position_world, scenario_.start.world_q_body);
 
     // Until the estimator speaks, the tube is built from the scenario's prior.
     mpc_->offerEstimate(ros::Time::now().toSec(), scenario_.prior.theta0(0), scenario_.prior.variance0(0));
@@ -80,8 +81,7 @@ class TubeMpcNode {
     odom_stamp_ = m.header.stamp.isZero() ? ros::Time::now() : m.header.stamp;
     odom_invalid_ = false;
     if (!have_odom_) {
-      hold_position_ = x_.head<3>();
-      hold_q_ = model::quatFromState(x_);
+      selector_.setHold(x_.head<3>(), model::quatFromState(x_));  // hold where the robot first was
       have_odom_ = true;
     }
   }
@@ -101,23 +101,26 @@ class TubeMpcNode {
     reportTubeUpdate();
   }
 
-  void onLocalPlan(const rattle::Trajectory& m) { onPlan(m, &local_plan_, &have_local_, "local plan"); }
-  void onGlobalPlan(const rattle::Trajectory& m) { onPlan(m, &global_plan_, &have_global_, "global plan"); }
+  void onLocalPlan(const rattle::Trajectory& m) { onPlan(m, true, "local plan"); }
+  void onGlobalPlan(const rattle::Trajectory& m) { onPlan(m, false, "global plan"); }
 
-  void onPlan(const rattle::Trajectory& m, tmpc::Plan* plan, bool* have, const char* what) {
+  void onPlan(const rattle::Trajectory& m, bool local, const char* what) {
     if (!m.header.frame_id.empty() && m.header.frame_id != world_frame_) {
       rejects_.reject(what, "frame '" + m.header.frame_id + "', expected '" + world_frame_ + "'");
       return;
     }
     tmpc::Plan p;
     std::string why;
-    if (!tube_mpc_node::fromMsg(m, hold_q_, &p, &why)) {
+    const Eigen::Quaterniond q_default = selector_.select(ros::Time::now().toSec()).hold.q_world_body;
+    if (!tube_mpc_node::fromMsg(m, q_default, &p, &why)) {
       rejects_.reject(what, why);
       return;
     }
-    *plan = std::move(p);
-    *have = true;
-    last_plan_is_local_ = (plan == &local_plan_);
+    if (local) {
+      selector_.setLocalPlan(std::move(p));
+    } else {
+      selector_.setGlobalPlan(std::move(p));
+    }
   }
 
   void reportTubeUpdate() {
@@ -153,26 +156,13 @@ class TubeMpcNode {
       st.reason = why;
       level = rattle::NodeStatus::WARN;
     } else {
-      // Reference: the local plan, else the global plan, else hold where the robot first was.
-      const tmpc::Plan* plan = nullptr;
-      if (have_local_ && (last_plan_is_local_ || !have_global_ || t <= local_plan_.endTime())) {
-        plan = &local_plan_;
-        st.mode = t <= local_plan_.endTime() ? "tracking local" : "holding (local plan ended)";
-      } else if (have_global_) {
-        plan = &global_plan_;
-        st.mode = t <= global_plan_.endTime() ? "tracking global" : "holding (global plan ended)";
+      // Reference: the local plan, else the global plan, else hold where the robot first was (glue).
+      const mission::ReferenceChoice choice = selector_.select(t);
+      st.mode = mission::toString(choice.mode);
+      if (choice.plan) {
+        tmpc::fillReference(*choice.plan, t, settings_.dt_s, settings_.horizon_steps, &ref_);
       } else {
-        st.mode = "holding";
-      }
-      if (plan) {
-        tmpc::fillReference(*plan, t, settings_.dt_s, settings_.horizon_steps, &ref_);
-        const tmpc::PlanPoint p = tmpc::samplePlan(*plan, t);
-        q_ref_ = p.q_world_body;
-        omega_ref_ = p.omega_body;
-      } else {
-        ref_ = tmpc::Reference::hold(hold_position_, settings_.horizon_steps);
-        q_ref_ = hold_q_;
-        omega_ref_.setZero();
+        ref_ = tmpc::Reference::hold(choice.hold.r_world, settings_.horizon_steps);
       }
       model::TransState xt;
       xt << x_.head<3>(), x_.segment<3>(model::kVel);
@@ -223,15 +213,21 @@ class TubeMpcNode {
     model::Input u = model::Input::Zero();
     std::string why;
     if (output_valid_ && odomUsable(now, &why)) {
-      const Eigen::Quaterniond q = model::quatFromState(x_);
-      Vec3 f_body = q.conjugate() * force_world_;
-      const Vec3 clipped = f_body.cwiseMax(-force_max_body_).cwiseMin(force_max_body_);
-      if (!clipped.isApprox(f_body, 1e-12)) {
-        ROS_WARN_THROTTLE(5.0,
-                          "rattle_tube_mpc_node: body force saturated (world_force_limit body_box at this attitude)");
+      // The plan's attitude, rate and torque at this instant: torque feed-forward plus feedback (glue).
+      const mission::ReferenceChoice choice = selector_.select(now.toSec());
+      const model::TrajectoryPoint att_ref = choice.plan ? model::sampleTrajectory(*choice.plan, now.toSec()) : choice.hold;
+      const mission::ComposedWrench w = mission::composeWrench(force_world_, model::quatFromState(x_),
+                                                               x_.segment<3>(model::kOmega), att_ref, pd_, limits_);
+      if (w.force_clipped) {
+        ROS_WARN_THROTTLE(5.0, "rattle_tube_mpc_node: body force clipped to the robot's planning_force_max");
       }
-      const Vec3 tau = tube_mpc::attitudePdTorque(pd_, q, x_.segment<3>(model::kOmega), q_ref_, omega_ref_);
-      u << clipped, tau.cwiseMax(-torque_max_body_).cwiseMin(torque_max_body_);
+      u = w.u_body;
+    } else if (have_odom_ && !odom_invalid_) {
+      // No valid controller output but a usable attitude: hold the attitude (no force).
+      const mission::ReferenceChoice choice = selector_.select(now.toSec());
+      const mission::ComposedWrench w = mission::composeWrench(Vec3::Zero(), model::quatFromState(x_),
+                                                               x_.segment<3>(model::kOmega), choice.hold, pd_, limits_);
+      if (odomUsable(now, &why)) u.tail<3>() = w.u_body.tail<3>();
     }
     wrench_pub_.publish(msgs::toWrenchMsg(u, now, names::kBodyFrame));
   }
@@ -242,22 +238,17 @@ class TubeMpcNode {
   std::unique_ptr<tmpc::TubeMpc> mpc_;
   tmpc::AttitudePdGains pd_;
   std::string world_frame_;
-  Vec3 force_max_body_{Vec3::Zero()}, torque_max_body_{Vec3::Zero()};
+  mission::WrenchLimits limits_;
 
   model::State x_{model::State::Zero()};
   ros::Time odom_stamp_;
   bool have_odom_{false}, odom_invalid_{false};
   std::string odom_reason_;
-  tmpc::Plan local_plan_, global_plan_;
-  bool have_local_{false}, have_global_{false}, last_plan_is_local_{false};
-  Vec3 hold_position_{Vec3::Zero()};
-  Eigen::Quaterniond hold_q_{Eigen::Quaterniond::Identity()};
+  mission::ReferenceSelector selector_;
 
   tmpc::Reference ref_;
   Vec3 force_world_{Vec3::Zero()};
   bool output_valid_{false};
-  Eigen::Quaterniond q_ref_{Eigen::Quaterniond::Identity()};
-  Vec3 omega_ref_{Vec3::Zero()};
   uint32_t nominal_id_{0};
 
   ros::Publisher wrench_pub_, tube_pub_, nominal_pub_, marker_pub_;

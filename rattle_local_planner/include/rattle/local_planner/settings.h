@@ -3,6 +3,7 @@
 /// Settings of the information-aware local planner, loaded once from config/local_planner.yaml.
 #include <string>
 
+#include "rattle/model/scenario.h"
 #include "rattle/model/types.h"
 
 namespace rattle {
@@ -74,6 +75,10 @@ struct LocalPlannerSettings {
 
   /// Loads and validates; throws model::ConfigError naming the file and the field.
   static LocalPlannerSettings load(const std::string& file);
+  /// Takes the mission's information weighting (mode, fixed Gamma) from the scenario's
+  /// information_weighting block: the weighting is a property of the mission, so it is written there
+  /// only. Until called, the mode is covariance (CovarWeight).
+  void applyScenario(const model::Scenario& scenario);
   /// One-paragraph human-readable summary.
   std::string summary() const;
 };

@@ -1,0 +1,120 @@
+// rattle_mission: runs RATTLE missions in one process (no ROS), in simulated time.
+//   rattle_mission --scenario FILE [--seeds 1-20] [--weighting none|covariance|fixed] --out DIR
+//                  [--config DIR] [--duration S] [--no-stop-at-goal]
+// Writes DIR/<scenario>_<weighting>_seed<n>.json per run and DIR/runs.json (every run's summary),
+// each through a temporary name. One progress line per run on stdout.
+#include <sys/stat.h>
+
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "rattle/mission/runner.h"
+#include "rattle/model/config.h"
+
+namespace {
+
+[[noreturn]] void usage(const std::string& why) {
+  std::fprintf(stderr,
+               "rattle_mission: %s\n"
+               "usage: rattle_mission --scenario FILE [--seeds 1-20] [--weighting none|covariance|fixed] --out DIR\n"
+               "                      [--config DIR] [--duration S] [--no-stop-at-goal] [--verbose]\n",
+               why.c_str());
+  std::exit(2);
+}
+
+bool isDir(const std::string& p) {
+  struct stat st;
+  return stat(p.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace rattle;
+  mission::RunnerOptions base;
+  std::string seeds_text = "1", out_dir, weighting_text;
+  bool verbose = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) usage("'" + a + "' needs a value");
+      return argv[++i];
+    };
+    if (a == "--scenario") base.scenario_file = value();
+    else if (a == "--seeds") seeds_text = value();
+    else if (a == "--weighting") weighting_text = value();
+    else if (a == "--out") out_dir = value();
+    else if (a == "--config") base.config_dir = value();
+    else if (a == "--duration") {
+      const std::string v = value();
+      char* end = nullptr;
+      base.duration_s = std::strtod(v.c_str(), &end);
+      if (end == v.c_str() || *end != '\0' || !(base.duration_s > 0.0)) usage("--duration: '" + v + "' is not a positive number");
+    } else if (a == "--no-stop-at-goal") base.stop_at_goal = false;
+    else if (a == "--verbose") verbose = true;
+    else if (a == "-h" || a == "--help") usage("help");
+    else usage("unknown argument '" + a + "'");
+  }
+  if (base.scenario_file.empty()) usage("--scenario is required");
+  if (out_dir.empty()) usage("--out is required");
+  std::vector<unsigned int> seeds;
+  try {
+    seeds = mission::parseSeeds(seeds_text);
+    if (!weighting_text.empty()) base.weighting = mission::parseWeighting(weighting_text);
+    // Load once up front so that a bad scenario stops before any run, naming the file and field.
+    const model::Scenario sc = model::Scenario::load(base.scenario_file);
+    (void)sc;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rattle_mission: %s\n", e.what());
+    return 2;
+  }
+  if (!isDir(out_dir) && mkdir(out_dir.c_str(), 0755) != 0) {
+    std::fprintf(stderr, "rattle_mission: cannot create output directory '%s': %s\n", out_dir.c_str(),
+                 std::strerror(errno));
+    return 2;
+  }
+  std::vector<mission::RunSummary> runs;
+  int failures = 0;
+  for (size_t n = 0; n < seeds.size(); ++n) {
+    mission::RunnerOptions o = base;
+    o.seed = seeds[n];
+    mission::RunSummary s;
+    try {
+      s = mission::runMission(o, verbose ? [](const std::string& m) { std::printf("%s\n", m.c_str()); }
+                                         : std::function<void(const std::string&)>());
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "rattle_mission: seed %u: %s\n", o.seed, e.what());
+      return 2;
+    }
+    const std::string file = out_dir + "/" + s.scenario + "_" + s.weighting + "_seed" + std::to_string(s.seed) + ".json";
+    try {
+      mission::writeFileAtomically(file, mission::toJson(s) + "\n");
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "rattle_mission: %s\n", e.what());
+      return 2;
+    }
+    runs.push_back(s);
+    const bool ok = s.goal_reached && s.collisions == 0 && !s.left_bounds;
+    failures += ok ? 0 : 1;
+    std::printf("[%zu/%zu] %s %s seed %u: %s in %.1f s, clearance %+.4f m, %d local plans, m %.3f (sigma %.3f), "
+                "Izz %.4f (sigma %.4f), %.1f s wall (%.0fx real time)\n",
+                n + 1, seeds.size(), s.scenario.c_str(), s.weighting.c_str(), s.seed,
+                s.goal_reached ? "goal" : "NO GOAL", s.goal_reached ? s.time_to_goal_s : s.mission_time_s,
+                s.min_clearance_m, s.local_plans, s.estimate[0], s.sigma[0], s.estimate[3], s.sigma[3], s.wall_time_s,
+                s.wall_time_s > 0 ? s.mission_time_s / s.wall_time_s : 0.0);
+    std::fflush(stdout);
+  }
+  try {
+    mission::writeFileAtomically(out_dir + "/runs.json", mission::toJson(runs));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rattle_mission: %s\n", e.what());
+    return 2;
+  }
+  std::printf("%zu runs, %d without goal or with a collision or bound excursion; summaries in %s/runs.json\n",
+              runs.size(), failures, out_dir.c_str());
+  return 0;
+}

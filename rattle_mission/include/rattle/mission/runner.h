@@ -1,0 +1,102 @@
+#pragma once
+/// \file
+/// The in-process mission runner: the whole RATTLE loop (Simbody plant -> EKF -> global planner
+/// with online replanning -> information-aware local planner -> tube MPC + attitude control ->
+/// plant) in one process, in simulated time and in lock step, deterministic for a seed. It runs
+/// the same cores and the same glue (glue.h) as the ROS nodes, at the nodes' rates: sensors,
+/// estimator and wrench at the scenario's sensor rate, the estimate published at 10 Hz, the tube
+/// MPC every dt, the local planner every T_l = N dt and at each new global plan, the global
+/// planner after the start hold and at obstacle insertions that block its plan. Planning takes no
+/// simulated time here (the nodes' plans arrive after their compute time).
+#include <array>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "rattle/model/scenario.h"
+
+namespace rattle {
+namespace mission {
+
+struct RunnerOptions {
+  std::string scenario_file;
+  std::string config_dir;  ///< holds estimator.yaml, global_planner.yaml, local_planner.yaml, tube_mpc.yaml
+  unsigned int seed{1};    ///< drives the simulator's noise and the global planner's sampler
+  /// Replaces the scenario's information_weighting mode when set.
+  std::optional<model::InformationWeighting::Mode> weighting;
+  /// Stop once the robot is in the goal region at rest (position and velocity tolerances).
+  bool stop_at_goal{true};
+  /// Mission time limit (s); <= 0: the scenario's duration.
+  double duration_s{0.0};
+  /// Local planner iteration budget only (wall-clock budget lifted) so that a run does not depend
+  /// on the machine's load; false: the settings' wall-clock budget.
+  bool deterministic_budget{true};
+};
+
+/// One local plan as flown.
+struct PlanRecord {
+  double t_s{0.0};
+  std::string status;
+  std::array<double, 4> gamma{};
+  std::array<double, 4> prior_variance{};      ///< the estimator's variance at t_s
+  std::array<double, 4> predicted_variance{};  ///< diag((P^-1 + F)^-1) of the plan
+  std::array<double, 4> achieved_variance{};   ///< the estimator's variance at the plan's end (or when replaced)
+  double achieved_at_s{0.0};
+  bool complete{false};  ///< flown over its whole horizon (not replaced early, mission not ended)
+  int iterations{0};
+  double solve_time_s{0.0};
+  double torque_correlation{0.0};  ///< Pearson correlation of applied and planned torque over the plan (all axes)
+};
+
+/// Per-run summary (the ROS demo's summary.json uses the same names, with runner "ros").
+struct RunSummary {
+  std::string scenario;
+  unsigned int seed{0};
+  std::string runner{"in_process"};
+  std::string weighting;
+  bool goal_reached{false};
+  double time_to_goal_s{-1.0};  ///< < 0: never
+  double final_position_error_m{0.0};
+  double min_clearance_m{0.0};  ///< of the robot's sphere to any obstacle (true state)
+  int collisions{0};            ///< entries into an obstacle
+  bool left_bounds{false};
+  int global_plans{0};
+  int local_plans{0};
+  std::map<std::string, int> local_plan_status;
+  double fuel_Ns{0.0};             ///< integral of |F_applied| dt
+  double torque_impulse_Nms{0.0};  ///< integral of |tau_applied| dt
+  std::array<double, 4> truth{}, estimate{}, sigma{};
+  double nees{0.0};
+  std::array<double, 4> time_to_precision_s{};  ///< < 0: never (written as null)
+  std::array<double, 4> gamma_on_s{};
+  std::vector<PlanRecord> plans;
+  // Beyond the fields: what a user checks next.
+  double mission_time_s{0.0};
+  double wall_time_s{0.0};
+  double force_clip_fraction{0.0};   ///< fraction of wrench commands whose body force was clipped
+  double torque_clip_fraction{0.0};
+  double torque_correlation{0.0};    ///< applied vs planned torque over the local plans
+  double attitude_error_rms_rad{0.0};  ///< against the reference while tracking local plans
+  double max_z_extent_m{0.0};        ///< largest tube position extent used as planner margin
+};
+
+/// Runs one mission. `progress` (may be empty) receives occasional one-line messages. Throws
+/// model::ConfigError or std::runtime_error for bad input (scenario, settings).
+RunSummary runMission(const RunnerOptions& options, const std::function<void(const std::string&)>& progress = {});
+
+/// JSON text of a summary (one object), and of a list of summaries.
+std::string toJson(const RunSummary& s, int indent = 0);
+std::string toJson(const std::vector<RunSummary>& runs);
+
+/// Writes text to path through a temporary name and a rename (nothing half-written).
+void writeFileAtomically(const std::string& path, const std::string& text);
+
+/// Parses "1-20", "3", "1,4,7" or "1-3,9" into seeds; throws std::invalid_argument with a message.
+std::vector<unsigned int> parseSeeds(const std::string& text);
+/// Parses none | covariance | fixed; throws std::invalid_argument.
+model::InformationWeighting::Mode parseWeighting(const std::string& text);
+
+}  // namespace mission
+}  // namespace rattle

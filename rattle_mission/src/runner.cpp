@@ -1,0 +1,483 @@
+#include "rattle/mission/runner.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+#include "rattle/estimator/estimator.h"
+#include "rattle/estimator/settings.h"
+#include "rattle/global_planner/replan_manager.h"
+#include "rattle/global_planner/settings.h"
+#include "rattle/local_planner/local_planner.h"
+#include "rattle/local_planner/settings.h"
+#include "rattle/mission/glue.h"
+#include "rattle/model/config.h"
+#include "rattle/sim/obstacle_set.h"
+#include "rattle/sim/simulator.h"
+#include "rattle/tube_mpc/plan.h"
+#include "rattle/tube_mpc/settings.h"
+#include "rattle/tube_mpc/tube_mpc.h"
+
+namespace rattle {
+namespace mission {
+
+namespace {
+
+using model::Vec3;
+
+/// Running Pearson correlation of two scalar series.
+struct Correlation {
+  double n{0}, sx{0}, sy{0}, sxx{0}, syy{0}, sxy{0};
+  void add(double x, double y) {
+    n += 1;
+    sx += x;
+    sy += y;
+    sxx += x * x;
+    syy += y * y;
+    sxy += x * y;
+  }
+  double value() const {
+    if (n < 2) return 0.0;
+    const double vx = sxx - sx * sx / n, vy = syy - sy * sy / n;
+    if (!(vx > 0.0) || !(vy > 0.0)) return 0.0;
+    return (sxy - sx * sy / n) / std::sqrt(vx * vy);
+  }
+};
+
+std::array<double, 4> arr(const model::Theta& v) { return {v(0), v(1), v(2), v(3)}; }
+
+}  // namespace
+
+model::InformationWeighting::Mode parseWeighting(const std::string& t) {
+  if (t == "none") return model::InformationWeighting::Mode::kNone;
+  if (t == "covariance") return model::InformationWeighting::Mode::kCovariance;
+  if (t == "fixed") return model::InformationWeighting::Mode::kFixed;
+  throw std::invalid_argument("unknown weighting '" + t + "' (expected none, covariance or fixed)");
+}
+
+std::vector<unsigned int> parseSeeds(const std::string& text) {
+  auto bad = [&](const std::string& why) {
+    return std::invalid_argument("bad seed range '" + text + "': " + why + " (expected e.g. 1-20, 3 or 1,4,7)");
+  };
+  auto number = [&](const std::string& s) -> unsigned int {
+    if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos) throw bad("'" + s + "' is not a number");
+    if (s.size() > 9) throw bad("'" + s + "' is too large");
+    return static_cast<unsigned int>(std::stoul(s));
+  };
+  std::vector<unsigned int> seeds;
+  std::stringstream ss(text);
+  std::string part;
+  if (text.empty()) throw bad("empty");
+  while (std::getline(ss, part, ',')) {
+    const size_t dash = part.find('-');
+    if (dash == std::string::npos) {
+      seeds.push_back(number(part));
+    } else {
+      const unsigned int a = number(part.substr(0, dash)), b = number(part.substr(dash + 1));
+      if (b < a) throw bad("range end before its start");
+      if (b - a > 100000) throw bad("range too long");
+      for (unsigned int s = a; s <= b; ++s) seeds.push_back(s);
+    }
+  }
+  if (seeds.empty()) throw bad("no seed");
+  return seeds;
+}
+
+RunSummary runMission(const RunnerOptions& opt, const std::function<void(const std::string&)>& progress) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  model::Scenario sc = model::Scenario::load(opt.scenario_file);
+  sc.seed = opt.seed;
+  if (opt.weighting) sc.information.mode = *opt.weighting;
+  const std::string cfg = opt.config_dir.empty() ? model::dirName(model::dirName(opt.scenario_file)) : opt.config_dir;
+
+  // ---- the cores, configured as the nodes configure them
+  sim::SimSettings simset;
+  simset.sensor_rate_hz = sc.sensor_noise.rate_hz;
+  sim::Simulator sim(sc, simset);
+
+  estimator::EstimatorSettings es = estimator::EstimatorSettings::load(cfg + "/estimator.yaml");
+  es.applyScenario(sc);
+  estimator::Estimator est(es);
+
+  global_planner::GlobalPlannerSettings gs = global_planner::GlobalPlannerSettings::load(cfg + "/global_planner.yaml");
+  gs.seed = opt.seed;
+  global_planner::ReplanManager gpm(gs, sc.world);
+
+  local_planner::LocalPlannerSettings ls = local_planner::LocalPlannerSettings::load(cfg + "/local_planner.yaml");
+  ls.applyScenario(sc);
+  if (opt.deterministic_budget) ls.wall_time_budget_s = 1e6;
+  local_planner::LocalPlanner lp(ls);
+
+  const tube_mpc::TubeMpcSettings ts = tube_mpc::TubeMpcSettings::load(cfg + "/tube_mpc.yaml");
+  tube_mpc::TubeMpc mpc(ts, tube_mpc::worldForceLimit(ts, sc.robot.planning_force_max));
+  mpc.applyEstimate(0.0, sc.prior.theta0(0), sc.prior.variance0(0));
+  tube_mpc::AttitudePdGains pd;
+  pd.kp = ts.attitude_kp;
+  pd.kd = ts.attitude_kd;
+  pd.torque_norm_max = ts.torque_norm_max_Nm;
+  WrenchLimits limits;
+  limits.force_max_body = sc.robot.planning_force_max;
+  limits.torque_max_body = sc.robot.planning_torque_max;
+
+  RunSummary out;
+  out.scenario = sc.name;
+  out.seed = opt.seed;
+  out.weighting = model::toString(sc.information.mode);
+  out.truth = arr(sc.robot.params.theta());
+
+  const double dt = 1.0 / simset.sensor_rate_hz;
+  const double T_l = ls.horizon_steps * ls.dt_s;
+  const double duration = opt.duration_s > 0.0 ? opt.duration_s : sc.duration_s;
+  const Vec3 goal = sc.goal.pose.position_world;
+  model::World world = sc.world;
+  world.robot_radius = sc.robot.collision_radius;
+  sim::ObstacleSet obstacles(sc);
+  ReferenceSelector selector;
+  local_planner::ReferenceTrajectory global_ref;
+  bool goal_requested = false, local_due = false;
+  double next_local_s = std::numeric_limits<double>::infinity();
+  double next_mpc_s = 0.0, next_estimate_s = 0.0;
+  Vec3 force_world = Vec3::Zero();
+  model::TrajectoryPoint att_ref;
+  att_ref.q_world_body = sc.start.world_q_body;
+  const model::Theta floor = ls.weighting.variance_floor;
+  const double alpha = ls.weighting.alpha;
+  for (int i = 0; i < 4; ++i) out.time_to_precision_s[i] = -1.0;
+  out.min_clearance_m = std::numeric_limits<double>::infinity();
+  bool in_collision = false;
+  long wrench_count = 0, force_clips = 0, torque_clips = 0;
+  Correlation torque_corr_all, torque_corr_plan;
+  double att_err_sq = 0.0;
+  long att_err_n = 0;
+  int open_plan = -1;  // index in out.plans of the plan being flown
+  double last_gamma_t = 0.0;
+  model::Theta last_gamma = model::Theta::Zero();
+  double t = 0.0;
+  double at_rest_goal_s = -1.0;
+
+  auto closePlan = [&](double t_now, const model::Mat4& P, bool complete) {
+    if (open_plan < 0) return;
+    PlanRecord& r = out.plans[static_cast<size_t>(open_plan)];
+    r.achieved_variance = arr(P.diagonal());
+    r.achieved_at_s = t_now;
+    r.complete = complete;
+    r.torque_correlation = torque_corr_plan.value();
+    open_plan = -1;
+  };
+
+  for (long k = 0;; ++k) {
+    t = static_cast<double>(k) * dt;
+    if (t > duration + 1e-9) break;
+    // Sensors -> estimator (odometry and IMU at the sensor rate).
+    const sim::SensorSample s = sim.measure();
+    estimator::OdomMeasurement zo;
+    zo.t = s.t;
+    zo.q_world_body = s.q_world_body;
+    zo.v_world = s.v_world;
+    zo.omega_body = s.omega_body;
+    est.addOdometry(zo);
+    estimator::ImuMeasurement zi;
+    zi.t = s.t;
+    zi.omega_body = s.omega_body;
+    zi.accel_body = s.accel_body;
+    est.addImu(zi);
+    const model::State x_meas = model::makeState(s.r_world, s.v_world, s.q_world_body, s.omega_body);
+    if (!selector.hasHold()) selector.setHold(s.r_world, s.q_world_body);
+
+    const estimator::EstimateSnapshot snap = est.snapshot();
+    if (t >= next_estimate_s) {  // the estimate is published at 10 Hz
+      mpc.offerEstimate(t, snap.theta(0), snap.covariance(0, 0));
+      std::string why;
+      gpm.setMass(snap.theta(0), &why);
+      for (int i = 0; i < 4; ++i) {
+        if (out.time_to_precision_s[i] < 0.0 && snap.covariance(i, i) <= alpha * floor(i)) out.time_to_precision_s[i] = t;
+      }
+      next_estimate_s += 0.1;
+    }
+    {
+      std::string why;
+      model::TransState xs;
+      xs << s.r_world, s.v_world;
+      gpm.setRobotState(xs, t, &why);
+    }
+
+    // Global planner: the scenario goal after the hold; obstacle insertions (the world changes for
+    // every layer; the global plan is replaced when its unflown part collides).
+    auto onGlobalEvent = [&](const global_planner::ReplanEvent& ev) {
+      if (ev.kind != global_planner::ReplanEvent::Kind::kNewPlan) {
+        if (ev.kind == global_planner::ReplanEvent::Kind::kPlanFailed && progress) {
+          progress("  t " + std::to_string(t) + " s: global plan failed: " + ev.reason);
+        }
+        return;
+      }
+      ++out.global_plans;
+      selector.setGlobalPlan(fromGlobalPlan(gpm.plan(), ev.plan_start_s, sc.goal.pose.world_q_body));
+      global_ref = toReference(selector.globalPlan());
+      local_due = true;  // the local planner replans at each new global plan
+    };
+    if (!goal_requested && t >= sc.hold_before_plan_s) {
+      goal_requested = true;
+      onGlobalEvent(gpm.setGoal(goal, t));
+    } else if (goal_requested && gpm.pending()) {
+      onGlobalEvent(gpm.tick(t));
+    }
+    if (obstacles.releaseDue(t) > 0) {  // as the simulator node publishes its obstacle set
+      world.obstacles = obstacles.obstacles();
+      onGlobalEvent(gpm.setObstacles(world.obstacles, t));
+    }
+
+    // Local planner: at each new global plan and every T_l, from the current estimate.
+    if (!global_ref.empty() && (local_due || t >= next_local_s)) {
+      local_due = false;
+      next_local_s = t + T_l;
+      local_planner::PlanRequest req;
+      req.t0_s = t;
+      req.x0 = x_meas;
+      req.theta_hat = snap.theta;
+      req.covariance = snap.covariance;
+      req.reference = &global_ref;
+      Vec3 z_extent;
+      for (int a = 0; a < 3; ++a) z_extent(a) = mpc.hasModel() ? mpc.model().axis[a].mrpi.extent(0) : 0.0;
+      out.max_z_extent_m = std::max(out.max_z_extent_m, z_extent.norm());
+      req.world = robustWorld(world, z_extent);
+      const local_planner::LocalPlan plan = lp.plan(req);
+      closePlan(t, snap.covariance, open_plan >= 0 && t >= out.plans[static_cast<size_t>(open_plan)].t_s + T_l - 1e-9);
+      ++out.local_plans;
+      ++out.local_plan_status[local_planner::toString(plan.status)];
+      // Time each weight was on: the previous plan's Gamma held until now.
+      for (int i = 0; i < 4; ++i) {
+        if (last_gamma(i) > 0.0) out.gamma_on_s[i] += t - last_gamma_t;
+      }
+      last_gamma = plan.gamma;
+      last_gamma_t = t;
+      PlanRecord rec;
+      rec.t_s = t;
+      rec.status = local_planner::toString(plan.status);
+      rec.gamma = arr(plan.gamma);
+      rec.prior_variance = arr(snap.covariance.diagonal());
+      rec.predicted_variance = arr(plan.predicted_variance);
+      rec.iterations = plan.iterations;
+      rec.solve_time_s = plan.solve_time_s;
+      if (local_planner::hasPlan(plan.status)) {
+        selector.setLocalPlan(fromLocalPlan(plan));
+        out.plans.push_back(rec);
+        open_plan = static_cast<int>(out.plans.size()) - 1;
+        torque_corr_plan = Correlation();
+      } else {
+        selector.setLocalPlan(fallbackSegment(selector.globalPlan(), s.r_world, t, ls.horizon_steps, ls.dt_s));
+        out.plans.push_back(rec);
+        if (progress) progress("  t " + std::to_string(t) + " s: local plan " + rec.status + ": " + plan.message);
+      }
+    }
+    if (open_plan >= 0 && t >= out.plans[static_cast<size_t>(open_plan)].t_s + T_l - 1e-9) {
+      closePlan(t, snap.covariance, true);
+    }
+
+    // Tube MPC every dt on the chosen reference.
+    const ReferenceChoice choice = selector.select(t);
+    if (t >= next_mpc_s - 1e-9) {
+      tube_mpc::Reference ref;
+      if (choice.plan) {
+        tube_mpc::fillReference(*choice.plan, t, ts.dt_s, ts.horizon_steps, &ref);
+      } else {
+        ref = tube_mpc::Reference::hold(choice.hold.r_world, ts.horizon_steps);
+      }
+      model::TransState xt;
+      xt << s.r_world, s.v_world;
+      const tube_mpc::StepResult r = mpc.step(t, xt, ref);
+      const bool ok = r.status == tube_mpc::StepStatus::kOk || r.status == tube_mpc::StepStatus::kQpNotOptimal;
+      force_world = ok ? r.force_world : Vec3::Zero();
+      next_mpc_s += ts.dt_s;
+    }
+    // Attitude reference at the wrench rate (the plan's attitude, rate and torque).
+    att_ref = choice.plan ? model::sampleTrajectory(*choice.plan, t) : choice.hold;
+    const ComposedWrench w = composeWrench(force_world, s.q_world_body, s.omega_body, att_ref, pd, limits);
+    const model::Input applied = sim.applyCommand(w.u_body);
+    est.addWrench(t, applied);
+    ++wrench_count;
+    force_clips += w.force_clipped ? 1 : 0;
+    torque_clips += w.torque_clipped ? 1 : 0;
+    if (choice.mode == ReferenceMode::kLocal && open_plan >= 0) {
+      for (int i = 0; i < 3; ++i) {
+        torque_corr_all.add(applied(3 + i), att_ref.torque_body(i));
+        torque_corr_plan.add(applied(3 + i), att_ref.torque_body(i));
+      }
+      const double e = tube_mpc::attitudeError(sim.trueState().segment<4>(model::kQuat).norm() > 0
+                                                   ? model::quatFromState(sim.trueState())
+                                                   : s.q_world_body,
+                                               att_ref.q_world_body)
+                           .norm();
+      att_err_sq += e * e;
+      ++att_err_n;
+    }
+    out.fuel_Ns += applied.head<3>().norm() * dt;
+    out.torque_impulse_Nms += applied.tail<3>().norm() * dt;
+    sim.step();
+
+    // Truth: safety and goal.
+    const model::State xt = sim.trueState();
+    const Vec3 r_true = xt.segment<3>(model::kPos);
+    const double c = world.clearance(r_true);
+    out.min_clearance_m = std::min(out.min_clearance_m, c);
+    if (c < 0.0 && !in_collision) ++out.collisions;
+    in_collision = c < 0.0;
+    out.left_bounds = out.left_bounds || !sc.world.bounds.contains(r_true);
+    const bool in_goal = (r_true - goal).norm() <= sc.goal.position_tolerance;
+    if (in_goal && out.time_to_goal_s < 0.0) out.time_to_goal_s = t + dt;
+    if (in_goal && xt.segment<3>(model::kVel).norm() <= sc.goal.velocity_tolerance && selector.hasGlobal() &&
+        t >= selector.globalPlan().endTime()) {
+      if (at_rest_goal_s < 0.0) at_rest_goal_s = t;
+    } else {
+      at_rest_goal_s = -1.0;
+    }
+    if (opt.stop_at_goal && at_rest_goal_s >= 0.0 && t - at_rest_goal_s >= 1.0) break;
+    if (progress && k > 0 && k % static_cast<long>(60.0 / dt) == 0) {
+      char buf[160];
+      std::snprintf(buf, sizeof(buf), "  t %5.0f s: |r - goal| %.3f m, m %.3f kg, %d local plans", t,
+                    (r_true - goal).norm(), snap.theta(0), out.local_plans);
+      progress(buf);
+    }
+  }
+  est.flush();
+  const estimator::EstimateSnapshot fin = est.snapshot();
+  closePlan(t, fin.covariance, false);
+  for (int i = 0; i < 4; ++i) {
+    if (last_gamma(i) > 0.0) out.gamma_on_s[i] += t - last_gamma_t;
+  }
+  const model::State xt = sim.trueState();
+  out.mission_time_s = t;
+  out.goal_reached = out.time_to_goal_s >= 0.0;
+  out.final_position_error_m = (xt.segment<3>(model::kPos) - goal).norm();
+  out.estimate = arr(fin.theta);
+  for (int i = 0; i < 4; ++i) out.sigma[i] = std::sqrt(std::max(0.0, fin.covariance(i, i)));
+  const model::Theta err = fin.theta - sc.robot.params.theta();
+  out.nees = err.dot(fin.covariance.ldlt().solve(err));
+  out.force_clip_fraction = wrench_count ? static_cast<double>(force_clips) / wrench_count : 0.0;
+  out.torque_clip_fraction = wrench_count ? static_cast<double>(torque_clips) / wrench_count : 0.0;
+  out.torque_correlation = torque_corr_all.value();
+  out.attitude_error_rms_rad = att_err_n ? std::sqrt(att_err_sq / att_err_n) : 0.0;
+  out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return out;
+}
+
+// ---- JSON
+
+namespace {
+
+std::string num(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.9g", v);
+  return buf;
+}
+std::string str(const std::string& s) {
+  std::string o = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') {
+      o += '\\';
+      o += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof(buf), "\\u%04x", c);
+      o += buf;
+    } else {
+      o += c;
+    }
+  }
+  return o + "\"";
+}
+std::string vec(const std::array<double, 4>& v, bool negative_is_null = false) {
+  std::string o = "[";
+  for (size_t i = 0; i < 4; ++i) {
+    o += (i ? ", " : "") + ((negative_is_null && v[i] < 0.0) ? std::string("null") : num(v[i]));
+  }
+  return o + "]";
+}
+
+}  // namespace
+
+std::string toJson(const RunSummary& s, int indent) {
+  const std::string in(static_cast<size_t>(indent) + 2, ' '), end(static_cast<size_t>(indent), ' ');
+  std::ostringstream o;
+  o << "{\n";
+  auto field = [&](const std::string& k, const std::string& v, bool last = false) {
+    o << in << str(k) << ": " << v << (last ? "\n" : ",\n");
+  };
+  field("scenario", str(s.scenario));
+  field("seed", std::to_string(s.seed));
+  field("runner", str(s.runner));
+  field("weighting", str(s.weighting));
+  field("goal_reached", s.goal_reached ? "true" : "false");
+  field("time_to_goal_s", s.time_to_goal_s < 0.0 ? "null" : num(s.time_to_goal_s));
+  field("final_position_error_m", num(s.final_position_error_m));
+  field("min_clearance_m", num(s.min_clearance_m));
+  field("collisions", std::to_string(s.collisions));
+  field("left_bounds", s.left_bounds ? "true" : "false");
+  field("global_plans", std::to_string(s.global_plans));
+  field("local_plans", std::to_string(s.local_plans));
+  {
+    std::string m = "{";
+    bool first = true;
+    for (const auto& kv : s.local_plan_status) {
+      m += (first ? "" : ", ") + str(kv.first) + ": " + std::to_string(kv.second);
+      first = false;
+    }
+    field("local_plan_status", m + "}");
+  }
+  field("fuel_Ns", num(s.fuel_Ns));
+  field("torque_impulse_Nms", num(s.torque_impulse_Nms));
+  field("truth", vec(s.truth));
+  field("estimate", vec(s.estimate));
+  field("sigma", vec(s.sigma));
+  field("nees", num(s.nees));
+  field("time_to_precision_s", vec(s.time_to_precision_s, true));
+  field("gamma_on_s", vec(s.gamma_on_s));
+  field("mission_time_s", num(s.mission_time_s));
+  field("wall_time_s", num(s.wall_time_s));
+  field("force_clip_fraction", num(s.force_clip_fraction));
+  field("torque_clip_fraction", num(s.torque_clip_fraction));
+  field("torque_correlation", num(s.torque_correlation));
+  field("attitude_error_rms_rad", num(s.attitude_error_rms_rad));
+  field("max_z_extent_m", num(s.max_z_extent_m));
+  std::string plans = "[";
+  for (size_t i = 0; i < s.plans.size(); ++i) {
+    const PlanRecord& p = s.plans[i];
+    plans += std::string(i ? "," : "") + "\n" + in + "  {\"t\": " + num(p.t_s) + ", \"status\": " + str(p.status) +
+             ", \"gamma\": " + vec(p.gamma) + ", \"prior_variance\": " + vec(p.prior_variance) +
+             ", \"predicted_variance\": " + vec(p.predicted_variance) +
+             ", \"achieved_variance\": " + vec(p.achieved_variance) + ", \"achieved_at_s\": " + num(p.achieved_at_s) +
+             ", \"complete\": " + (p.complete ? "true" : "false") + ", \"iterations\": " + std::to_string(p.iterations) +
+             ", \"solve_time_s\": " + num(p.solve_time_s) + ", \"torque_correlation\": " + num(p.torque_correlation) +
+             "}";
+  }
+  plans += s.plans.empty() ? "]" : "\n" + in + "]";
+  field("plans", plans, true);
+  o << end << "}";
+  return o.str();
+}
+
+std::string toJson(const std::vector<RunSummary>& runs) {
+  std::string o = "[";
+  for (size_t i = 0; i < runs.size(); ++i) o += std::string(i ? ",\n  " : "\n  ") + toJson(runs[i], 2);
+  return o + (runs.empty() ? "]\n" : "\n]\n");
+}
+
+void writeFileAtomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::trunc);
+    if (!f) throw std::runtime_error("cannot write '" + tmp + "'");
+    f << text;
+    f.flush();
+    if (!f) throw std::runtime_error("write to '" + tmp + "' failed");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error("cannot rename '" + tmp + "' to '" + path + "'");
+}
+
+}  // namespace mission
+}  // namespace rattle
