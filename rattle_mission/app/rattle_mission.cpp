@@ -1,6 +1,7 @@
 // rattle_mission: runs RATTLE missions in one process (no ROS), in simulated time.
 //   rattle_mission --scenario FILE [--seeds 1-20] [--weighting none|covariance|fixed] --out DIR
-//                  [--config DIR] [--duration S] [--no-stop-at-goal]
+//                  [--config DIR] [--duration S] [--no-stop-at-goal] [--verbose] [--trace]
+// --trace also writes DIR/<scenario>_<weighting>_seed<n>_trace.csv (the flight at 5 Hz).
 // Writes DIR/<scenario>_<weighting>_seed<n>.json per run and DIR/runs.json (every run's summary),
 // each through a temporary name. One progress line per run on stdout.
 #include <sys/stat.h>
@@ -21,7 +22,7 @@ namespace {
   std::fprintf(stderr,
                "rattle_mission: %s\n"
                "usage: rattle_mission --scenario FILE [--seeds 1-20] [--weighting none|covariance|fixed] --out DIR\n"
-               "                      [--config DIR] [--duration S] [--no-stop-at-goal] [--verbose]\n",
+               "                      [--config DIR] [--duration S] [--no-stop-at-goal] [--verbose] [--trace]\n",
                why.c_str());
   std::exit(2);
 }
@@ -37,7 +38,7 @@ int main(int argc, char** argv) {
   using namespace rattle;
   mission::RunnerOptions base;
   std::string seeds_text = "1", out_dir, weighting_text;
-  bool verbose = false;
+  bool verbose = false, trace = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -56,6 +57,7 @@ int main(int argc, char** argv) {
       if (end == v.c_str() || *end != '\0' || !(base.duration_s > 0.0)) usage("--duration: '" + v + "' is not a positive number");
     } else if (a == "--no-stop-at-goal") base.stop_at_goal = false;
     else if (a == "--verbose") verbose = true;
+    else if (a == "--trace") trace = true;
     else if (a == "-h" || a == "--help") usage("help");
     else usage("unknown argument '" + a + "'");
   }
@@ -82,6 +84,11 @@ int main(int argc, char** argv) {
   for (size_t n = 0; n < seeds.size(); ++n) {
     mission::RunnerOptions o = base;
     o.seed = seeds[n];
+    if (trace) {
+      const model::Scenario sc = model::Scenario::load(o.scenario_file);
+      o.trace_csv = out_dir + "/" + sc.name + "_" + (o.weighting ? model::toString(*o.weighting) : model::toString(sc.information.mode)) +
+                    "_seed" + std::to_string(o.seed) + "_trace.csv";
+    }
     mission::RunSummary s;
     try {
       s = mission::runMission(o, verbose ? [](const std::string& m) { std::printf("%s\n", m.c_str()); }

@@ -160,6 +160,15 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
   double t = 0.0;
   double at_rest_goal_s = -1.0;
 
+  std::ofstream trace;
+  if (!opt.trace_csv.empty()) {
+    trace.open(opt.trace_csv, std::ios::trunc);
+    if (!trace) throw std::runtime_error("cannot write trace '" + opt.trace_csv + "'");
+    trace << "t,mode,x,y,z,vx,vy,vz,x_ref,y_ref,z_ref,x_nom,y_nom,z_nom,fx_world,fy_world,fz_world,tx,ty,tz,"
+             "tx_plan,ty_plan,tz_plan,att_err,m_hat,Ixx_hat,Iyy_hat,Izz_hat,var_m,var_Ixx,var_Iyy,var_Izz\n";
+  }
+  Vec3 nominal_world = Vec3::Zero();
+
   auto closePlan = [&](double t_now, const model::Mat4& P, bool complete) {
     if (open_plan < 0) return;
     PlanRecord& r = out.plans[static_cast<size_t>(open_plan)];
@@ -292,6 +301,7 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
       const tube_mpc::StepResult r = mpc.step(t, xt, ref);
       const bool ok = r.status == tube_mpc::StepStatus::kOk || r.status == tube_mpc::StepStatus::kQpNotOptimal;
       force_world = ok ? r.force_world : Vec3::Zero();
+      nominal_world = r.z0_world.head<3>();
       next_mpc_s += ts.dt_s;
     }
     // Attitude reference at the wrench rate (the plan's attitude, rate and torque).
@@ -315,6 +325,21 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
       att_err_sq += e * e;
       ++att_err_n;
     }
+    if (trace.is_open() && k % 12 == 0) {
+      const model::State xs = sim.trueState();
+      const Vec3 f_w = model::quatFromState(xs) * Vec3(applied.head<3>());
+      const double ae = tube_mpc::attitudeError(model::quatFromState(xs), att_ref.q_world_body).norm();
+      char buf[640];
+      std::snprintf(buf, sizeof(buf),
+                    "%.3f,%d,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5g,%.5g,%.5g,%.5g,%.5g,%.5g,"
+                    "%.5g,%.5g,%.5g,%.5g,%.6g,%.6g,%.6g,%.6g,%.5g,%.5g,%.5g,%.5g\n",
+                    t, static_cast<int>(choice.mode), xs(0), xs(1), xs(2), xs(3), xs(4), xs(5), att_ref.r_world(0),
+                    att_ref.r_world(1), att_ref.r_world(2), nominal_world(0), nominal_world(1), nominal_world(2), f_w(0),
+                    f_w(1), f_w(2), applied(3), applied(4), applied(5), att_ref.torque_body(0), att_ref.torque_body(1),
+                    att_ref.torque_body(2), ae, snap.theta(0), snap.theta(1), snap.theta(2), snap.theta(3),
+                    snap.covariance(0, 0), snap.covariance(1, 1), snap.covariance(2, 2), snap.covariance(3, 3));
+      trace << buf;
+    }
     out.fuel_Ns += applied.head<3>().norm() * dt;
     out.torque_impulse_Nms += applied.tail<3>().norm() * dt;
     sim.step();
@@ -327,6 +352,21 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
     if (c < 0.0 && !in_collision) ++out.collisions;
     in_collision = c < 0.0;
     out.left_bounds = out.left_bounds || !sc.world.bounds.contains(r_true);
+    {
+      const Vec3 below = sc.world.bounds.min - r_true, above = r_true - sc.world.bounds.max;
+      const double ex = std::max(below.maxCoeff(), above.maxCoeff());
+      if (ex > 0.0 && out.max_bound_excursion_m == 0.0 && progress) {
+        char buf[200];
+        std::snprintf(buf, sizeof(buf), "  t %.2f s: the robot's centre left the bounds at [%.3f %.3f %.3f], v [%.3f %.3f %.3f] (%s)",
+                      t + dt, r_true(0), r_true(1), r_true(2), xt(model::kVel), xt(model::kVel + 1), xt(model::kVel + 2),
+                      toString(choice.mode));
+        progress(buf);
+      }
+      if (ex > out.max_bound_excursion_m) {
+        out.max_bound_excursion_m = ex;
+        out.max_bound_excursion_t_s = t + dt;
+      }
+    }
     const bool in_goal = (r_true - goal).norm() <= sc.goal.position_tolerance;
     if (in_goal && out.time_to_goal_s < 0.0) out.time_to_goal_s = t + dt;
     if (in_goal && xt.segment<3>(model::kVel).norm() <= sc.goal.velocity_tolerance && selector.hasGlobal() &&
@@ -444,6 +484,8 @@ std::string toJson(const RunSummary& s, int indent) {
   field("torque_correlation", num(s.torque_correlation));
   field("attitude_error_rms_rad", num(s.attitude_error_rms_rad));
   field("max_z_extent_m", num(s.max_z_extent_m));
+  field("max_bound_excursion_m", num(s.max_bound_excursion_m));
+  field("max_bound_excursion_t_s", num(s.max_bound_excursion_t_s));
   std::string plans = "[";
   for (size_t i = 0; i < s.plans.size(); ++i) {
     const PlanRecord& p = s.plans[i];

@@ -33,6 +33,9 @@ struct RunnerOptions {
   /// Local planner iteration budget only (wall-clock budget lifted) so that a run does not depend
   /// on the machine's load; false: the settings' wall-clock budget.
   bool deterministic_budget{true};
+  /// When not empty: a CSV of the flight at the controller rate (true and reference states, tube
+  /// nominal, applied and planned wrench) for plots and diagnosis.
+  std::string trace_csv;
 };
 
 /// One local plan as flown.
@@ -80,6 +83,8 @@ struct RunSummary {
   double torque_correlation{0.0};    ///< applied vs planned torque over the local plans
   double attitude_error_rms_rad{0.0};  ///< against the reference while tracking local plans
   double max_z_extent_m{0.0};        ///< largest tube position extent used as planner margin
+  double max_bound_excursion_m{0.0};  ///< furthest the robot's centre went outside the bounds (0: never)
+  double max_bound_excursion_t_s{0.0};
 };
 
 /// Runs one mission. `progress` (may be empty) receives occasional one-line messages. Throws
