@@ -1,4 +1,4 @@
-# Robust tube MPC (translation) and attitude PD: rattle_tube_mpc. SI units throughout.
+# Robust tube MPC (translation) and attitude control: rattle_tube_mpc. SI units throughout.
 # Loaded by rattle::tube_mpc::TubeMpcSettings::load; every field is required and validated.
 controller:
   dt: 0.2                      # s, MPC and ancillary step (the node runs the MPC at 1/dt = 5 Hz)
@@ -35,10 +35,13 @@ mrpi:
 qp:
   max_iterations: 200          # active-set iterations per axis (the feasible iterate is used beyond)
 
-attitude_pd:
-  kp: 0.5                      # N m / rad
-  kd: 0.2                      # N m / (rad/s)
-  torque_norm_max: 0.015       # N m
+attitude_control:              # tau = plan torque + J_hat (-wn^2 e - 2 zeta wn (omega - omega_ref)) (+ gyroscopic
+                               # correction), J_hat = current inertia estimate (rattle_tube_mpc/README.md)
+  natural_frequency: 0.4       # rad/s, wn; loop crossover 2.06 wn = 0.82 rad/s, below the local planner's
+                               # inertia excitation (periods 1.2-4.8 s: 1.31-5.24 rad/s); at most 0.1 wrench_rate_hz
+  damping_ratio: 1.0           # zeta, in [1/sqrt(2), 2]; 1: no overshoot, |S| <= 1 at every frequency
+  torque_norm_max: 0.026       # N m, norm cap before the per-axis clip to planning_torque_max (robot file);
+                               # >= |planning_torque_max| = 0.015 sqrt(3) so that no torque the planner may plan is cut
 
 inputs:
   odom_timeout: 0.5            # s; older odometry is stale: zero force, hold

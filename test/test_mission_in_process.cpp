@@ -1,5 +1,5 @@
 // The whole RATTLE loop in one process, no ROS: Simbody plant -> EKF -> global planner ->
-// information-aware local planner -> tube MPC + attitude PD -> plant, on the ISS two-wall scenario
+// information-aware local planner -> tube MPC + attitude control -> plant, on the ISS two-wall scenario
 // with the estimator's wrong prior, for seeds 1..5 (the seed drives the simulator's process and
 // sensor noise and the global planner's sampler). Checks per seed that the mission reaches the goal,
 // that the true robot never touches an obstacle and never leaves the world bounds, that the local
@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <algorithm>
 #include <limits>
+#include <vector>
 
 #include "rattle/estimator/estimator.h"
 #include "rattle/estimator/settings.h"
@@ -22,7 +23,7 @@
 #include "rattle/local_planner/settings.h"
 #include "rattle/model/scenario.h"
 #include "rattle/sim/simulator.h"
-#include "rattle/tube_mpc/attitude_pd.h"
+#include "rattle/tube_mpc/attitude_control.h"
 #include "rattle/tube_mpc/plan.h"
 #include "rattle/tube_mpc/settings.h"
 #include "rattle/tube_mpc/tube_mpc.h"
@@ -74,10 +75,7 @@ TEST_P(MissionInProcess, TwoWallsReachesGoalSafelyLearnsAndFeedsEstimatesForward
 
   const tube_mpc::TubeMpcSettings ts = tube_mpc::TubeMpcSettings::load(kRoot + "/config/tube_mpc.yaml");
   tube_mpc::TubeMpc mpc(ts, tube_mpc::worldForceLimit(ts, sc.robot.planning_force_max));
-  tube_mpc::AttitudePdGains pd;
-  pd.kp = ts.attitude_kp;
-  pd.kd = ts.attitude_kd;
-  pd.torque_norm_max = ts.torque_norm_max_Nm;
+  const tube_mpc::AttitudeControlGains attitude_gains = tube_mpc::attitudeGains(ts);
   mpc.applyEstimate(0.0, sc.prior.theta0(0), sc.prior.variance0(0));
   const double tightening_at_start = mpc.model().axis[0].tightening_N;
 
@@ -86,6 +84,8 @@ TEST_P(MissionInProcess, TwoWallsReachesGoalSafelyLearnsAndFeedsEstimatesForward
   const Vec3 goal = sc.goal.pose.position_world;
   local_planner::ReferenceTrajectory global_ref;
   tube_mpc::Plan tube_plan;
+  std::vector<Vec3> plan_torque_body;  // the local plan's torques, held over [t0 + k dt, t0 + (k + 1) dt)
+  double plan_t0_s = 0.0, plan_dt_s = 1.0;
   bool have_global = false, have_local = false;
   double next_local_s = 0.0, next_mpc_s = 0.0, next_estimate_s = 0.0;
   int local_plans = 0, local_usable = 0;
@@ -167,6 +167,10 @@ TEST_P(MissionInProcess, TwoWallsReachesGoalSafelyLearnsAndFeedsEstimatesForward
       if (local_planner::hasPlan(plan.status)) {
         ++local_usable;
         tube_plan = toTubePlan(plan);
+        plan_torque_body.clear();
+        for (const auto& uk : plan.u) plan_torque_body.push_back(uk.tail<3>());
+        plan_t0_s = plan.t0_s;
+        plan_dt_s = plan.dt_s;
         have_local = true;
       }
       next_local_s += 12.0;
@@ -188,10 +192,20 @@ TEST_P(MissionInProcess, TwoWallsReachesGoalSafelyLearnsAndFeedsEstimatesForward
       force_world = r.force_world;
       next_mpc_s += ts.dt_s;
     }
-    // Wrench at 62.5 Hz: world force into body axes, clipped; attitude PD torque.
+    // Wrench at 62.5 Hz: world force into body axes, clipped; attitude torque (the local plan's
+    // torque as feedforward, feedback scaled by the current inertia estimate).
     const Eigen::Quaterniond q = s.q_world_body;
     const Vec3 f_body = (q.conjugate() * force_world).cwiseMax(-sc.robot.planning_force_max).cwiseMin(sc.robot.planning_force_max);
-    const Vec3 tau = tube_mpc::attitudePdTorque(pd, q, s.omega_body, q_ref, omega_ref);
+    tube_mpc::AttitudeReference att_ref;
+    att_ref.q_world_body = q_ref;
+    att_ref.omega_body = omega_ref;
+    const double plan_k = std::floor((t - plan_t0_s) / plan_dt_s);
+    if (have_local && plan_k >= 0.0 && plan_k < static_cast<double>(plan_torque_body.size())) {
+      att_ref.tau_body = plan_torque_body[static_cast<size_t>(plan_k)];
+    }
+    const Vec3 tau = tube_mpc::attitudeControl(attitude_gains, q, s.omega_body, att_ref, snap.theta.tail<3>(),
+                                               sc.robot.planning_torque_max)
+                         .tau_body;
     model::Input u;
     u << f_body, tau;
     const model::Input applied = sim.applyCommand(u);

@@ -16,7 +16,7 @@
 #include "rattle/msgs/conversions.h"
 #include "rattle/msgs/names.h"
 #include "rattle/msgs/node_support.h"
-#include "rattle/tube_mpc/attitude_pd.h"
+#include "rattle/tube_mpc/attitude_control.h"
 #include "rattle/tube_mpc/plan.h"
 #include "rattle/tube_mpc/tube_mpc.h"
 #include "tube_mpc_conversions.h"
@@ -39,9 +39,8 @@ class TubeMpcNode {
     world_frame_ = scenario_.world.frame_id;
     force_max_body_ = scenario_.robot.planning_force_max;
     torque_max_body_ = scenario_.robot.planning_torque_max;
-    pd_.kp = settings_.attitude_kp;
-    pd_.kd = settings_.attitude_kd;
-    pd_.torque_norm_max = std::min(settings_.torque_norm_max_Nm, torque_max_body_.minCoeff());
+    attitude_gains_ = tmpc::attitudeGains(settings_);
+    inertia_diag_hat_ = scenario_.prior.theta0.tail<3>();  // until the estimator speaks
     mpc_ = std::make_unique<tmpc::TubeMpc>(settings_, tmpc::worldForceLimit(settings_, force_max_body_));
     timer_.setDeadline(settings_.dt_s);
     timer_.setSlowdown(msgs::slowdownParam(pnh));
@@ -99,6 +98,12 @@ class TubeMpcNode {
     }
     mpc_->offerEstimate(ros::Time::now().toSec(), m.mass, m.covariance[0]);
     reportTubeUpdate();
+    const Vec3 inertia(m.inertia[0], m.inertia[1], m.inertia[2]);
+    if ((inertia.array() > 0.0).all()) {
+      inertia_diag_hat_ = inertia;
+    } else {
+      rejects_.reject("estimate", "non-positive inertia (attitude control keeps the previous one)");
+    }
   }
 
   void onLocalPlan(const rattle::Trajectory& m) { onPlan(m, &local_plan_, &have_local_, "local plan"); }
@@ -230,8 +235,13 @@ class TubeMpcNode {
         ROS_WARN_THROTTLE(5.0,
                           "rattle_tube_mpc_node: body force saturated (world_force_limit body_box at this attitude)");
       }
-      const Vec3 tau = tube_mpc::attitudePdTorque(pd_, q, x_.segment<3>(model::kOmega), q_ref_, omega_ref_);
-      u << clipped, tau.cwiseMax(-torque_max_body_).cwiseMin(torque_max_body_);
+      tmpc::AttitudeReference att_ref;
+      att_ref.q_world_body = q_ref_;
+      att_ref.omega_body = omega_ref_;
+      att_ref.tau_body.setZero();  // the plan's torque is not carried by tmpc::Plan yet
+      const tmpc::AttitudeCommand att = tmpc::attitudeControl(attitude_gains_, q, x_.segment<3>(model::kOmega), att_ref,
+                                                              inertia_diag_hat_, torque_max_body_);
+      u << clipped, att.tau_body;
     }
     wrench_pub_.publish(msgs::toWrenchMsg(u, now, names::kBodyFrame));
   }
@@ -240,7 +250,8 @@ class TubeMpcNode {
   tmpc::TubeMpcSettings settings_;
   model::Scenario scenario_;
   std::unique_ptr<tmpc::TubeMpc> mpc_;
-  tmpc::AttitudePdGains pd_;
+  tmpc::AttitudeControlGains attitude_gains_;
+  Vec3 inertia_diag_hat_{Vec3::Ones()};  ///< latest inertia estimate (prior until the first one)
   std::string world_frame_;
   Vec3 force_max_body_{Vec3::Zero()}, torque_max_body_{Vec3::Zero()};
 

@@ -58,9 +58,18 @@ TubeMpcSettings TubeMpcSettings::load(const std::string& file) {
   s.qp_max_iterations = q.getInt("max_iterations");
   if (s.qp_max_iterations < 1) q.fail("max_iterations", "a positive integer");
 
-  const ConfigNode a = root["attitude_pd"];
-  s.attitude_kp = a.getPositive("kp");
-  s.attitude_kd = a.getNonNegative("kd");
+  const ConfigNode a = root["attitude_control"];
+  s.attitude_natural_frequency_radps = a.getPositive("natural_frequency");
+  // The 62.5 Hz zero-order hold behaves as the continuous design only well below the command rate.
+  if (s.attitude_natural_frequency_radps > 0.1 * s.wrench_rate_hz) {
+    a.fail("natural_frequency", "a frequency in (0, 0.1 controller.wrench_rate_hz] rad/s",
+           std::to_string(s.attitude_natural_frequency_radps));
+  }
+  s.attitude_damping_ratio = a.getPositive("damping_ratio");
+  // Below 1/sqrt(2) the sensitivity |S(jw)| exceeds 1: the loop would amplify errors near wn.
+  if (s.attitude_damping_ratio < std::sqrt(0.5) || s.attitude_damping_ratio > 2.0) {
+    a.fail("damping_ratio", "a number in [1/sqrt(2), 2]", std::to_string(s.attitude_damping_ratio));
+  }
   s.torque_norm_max_Nm = a.getPositive("torque_norm_max");
 
   const ConfigNode n = root["inputs"];
@@ -74,8 +83,8 @@ std::string TubeMpcSettings::summary() const {
   os << "dt " << dt_s << " s, N " << horizon_steps << ", wrench " << wrench_rate_hz << " Hz, Q [" << q_position << ", "
      << q_velocity << "], R " << r_force << ", P [" << p_position << ", " << p_velocity << "], LQR [" << lqr_q_position
      << ", " << lqr_q_velocity << " | " << lqr_r_force << "], W at m +- " << sigma_multiplier << " sigma + floor "
-     << force_floor_N.transpose() << " N, epsilon " << mrpi_epsilon << ", PD [" << attitude_kp << ", " << attitude_kd
-     << "] cap " << torque_norm_max_Nm << " N m, force limit "
+     << force_floor_N.transpose() << " N, epsilon " << mrpi_epsilon << ", attitude wn " << attitude_natural_frequency_radps
+     << " rad/s zeta " << attitude_damping_ratio << " cap " << torque_norm_max_Nm << " N m, force limit "
      << (world_force_limit == WorldForceLimit::kInscribed ? "inscribed" : "body_box");
   return os.str();
 }

@@ -39,8 +39,9 @@ TEST(Settings, LoadsProjectConfig) {
   EXPECT_EQ(s.horizon_steps, 25);
   EXPECT_DOUBLE_EQ(s.q_position, 100.0);
   EXPECT_DOUBLE_EQ(s.lqr_r_force, 0.5);
-  EXPECT_DOUBLE_EQ(s.attitude_kp, 0.5);
-  EXPECT_DOUBLE_EQ(s.torque_norm_max_Nm, 0.015);
+  EXPECT_DOUBLE_EQ(s.attitude_natural_frequency_radps, 0.4);
+  EXPECT_DOUBLE_EQ(s.attitude_damping_ratio, 1.0);
+  EXPECT_DOUBLE_EQ(s.torque_norm_max_Nm, 0.026);
   EXPECT_FALSE(s.summary().empty());
   EXPECT_NEAR(worldForceLimit(s, kBodyLimit)(0), 0.15 / std::sqrt(3.0), 1e-15);
 }
@@ -59,7 +60,11 @@ TEST(Settings, BadValuesNameFileAndField) {
       {"mrpi", "epsilon", YAML::Node(1.5), "mrpi.epsilon"},
       {"disturbance", "force_floor", YAML::Node(std::vector<double>{1e-3, 0.0, 1e-3}), "disturbance.force_floor"},
       {"disturbance", "on_infeasible", YAML::Node("ignore"), "disturbance.on_infeasible"},
-      {"attitude_pd", "torque_norm_max", YAML::Node("big"), "attitude_pd.torque_norm_max"},
+      {"attitude_control", "torque_norm_max", YAML::Node("big"), "attitude_control.torque_norm_max"},
+      {"attitude_control", "natural_frequency", YAML::Node(0.0), "attitude_control.natural_frequency"},
+      {"attitude_control", "natural_frequency", YAML::Node(7.0), "attitude_control.natural_frequency"},
+      {"attitude_control", "damping_ratio", YAML::Node(0.37), "attitude_control.damping_ratio"},
+      {"attitude_control", "damping_ratio", YAML::Node(-1.0), "attitude_control.damping_ratio"},
   };
   for (const auto& c : cases) {
     const std::string path = withField(c.section, c.key, c.value);

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// Typed settings of the tube MPC and attitude PD, loaded from config/tube_mpc.yaml.
+/// Typed settings of the tube MPC and attitude controller, loaded from config/tube_mpc.yaml.
 /// Units are SI; every field is validated and a bad value throws model::ConfigError naming the
 /// file and the field.
 #include <string>
@@ -54,10 +54,10 @@ struct TubeMpcSettings {
   // QP
   int qp_max_iterations{200};
 
-  // attitude PD on the quaternion error
-  double attitude_kp{0.5};           ///< N m / rad
-  double attitude_kd{0.2};           ///< N m / (rad/s)
-  double torque_norm_max_Nm{0.015};  ///< the PD torque is scaled to this norm
+  // attitude control (attitude_control.h): plan torque feedforward + feedback scaled by J_hat
+  double attitude_natural_frequency_radps{0.4};  ///< wn of the attitude error dynamics
+  double attitude_damping_ratio{1.0};            ///< zeta of the attitude error dynamics
+  double torque_norm_max_Nm{0.026};              ///< the torque norm is scaled to this (then per-axis clip)
 
   // node inputs
   double odom_timeout_s{0.5};          ///< odometry older than this is stale
