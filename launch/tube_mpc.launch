@@ -1,4 +1,4 @@
-<!-- rattle_tube_mpc_node: robust tube MPC (translation) and attitude PD.
+<!-- rattle_tube_mpc_node: robust tube MPC (translation) and attitude control.
      roslaunch rattle tube_mpc.launch scenario:=/path/to/scenario.yaml -->
 <launch>
   <arg name="scenario" default="$(find rattle)/config/scenarios/iss_astronaut_replan.yaml"/>
