@@ -18,7 +18,8 @@ from nav_msgs.msg import Odometry
 from rattle.msg import ParameterEstimate, TubeStatus
 
 FORCE_MAX = 0.15   # config/astrobee.yaml planning_force_max (per body axis)
-TORQUE_NORM_MAX = 0.015
+TORQUE_MAX = 0.015       # config/astrobee.yaml planning_torque_max (per body axis)
+TORQUE_NORM_MAX = 0.026  # config/tube_mpc.yaml attitude_control.torque_norm_max
 START = (10.8, -9.6, 4.8)
 Q_START = (0.0, 0.0, -0.7071068, 0.7071068)  # x y z w
 
@@ -106,6 +107,8 @@ class TubeMpcNodeTest(unittest.TestCase):
             for v in (f.x, f.y, f.z):
                 self.assertTrue(math.isfinite(v))
                 self.assertLessEqual(abs(v), FORCE_MAX + 1e-12)
+            for v in (t.x, t.y, t.z):
+                self.assertLessEqual(abs(v), TORQUE_MAX + 1e-12)
             self.assertLessEqual(math.sqrt(t.x ** 2 + t.y ** 2 + t.z ** 2), TORQUE_NORM_MAX + 1e-12)
 
         # A new estimate rebuilds the tube with the full +-2 sigma coverage.
