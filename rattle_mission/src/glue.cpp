@@ -123,26 +123,22 @@ ReferenceChoice ReferenceSelector::select(double t) const {
 }
 
 ComposedWrench composeWrench(const Vec3& force_world, const Eigen::Quaterniond& q_world_body, const Vec3& omega_body,
-                             const model::TrajectoryPoint& ref, const tube_mpc::AttitudePdGains& gains,
-                             const WrenchLimits& limits) {
+                             const model::TrajectoryPoint& ref, const tube_mpc::AttitudeControlGains& gains,
+                             const Vec3& inertia_diag_hat, const WrenchLimits& limits) {
   ComposedWrench w;
   const Vec3 f_body = q_world_body.conjugate() * force_world;
   const Vec3 f_clip = f_body.cwiseMax(-limits.force_max_body).cwiseMin(limits.force_max_body);
-  w.force_clipped = !f_clip.isApprox(f_body, 1e-12) && (f_clip - f_body).norm() > 1e-12;
+  w.force_clipped = (f_clip - f_body).norm() > 1e-12;
+  tube_mpc::AttitudeReference att;
+  att.q_world_body = ref.q_world_body;
+  att.omega_body = ref.omega_body;
+  att.tau_body = ref.torque_body;
+  const tube_mpc::AttitudeCommand c =
+      tube_mpc::attitudeControl(gains, q_world_body, omega_body, att, inertia_diag_hat, limits.torque_max_body);
   w.tau_feedforward_body = ref.torque_body;
-  bool saturated = false;
-  tube_mpc::AttitudePdGains fb = gains;
-  fb.torque_norm_max = std::numeric_limits<double>::infinity();
-  w.tau_feedback_body = tube_mpc::attitudePdTorque(fb, q_world_body, omega_body, ref.q_world_body, ref.omega_body);
-  Vec3 tau = w.tau_feedforward_body + w.tau_feedback_body;
-  const double n = tau.norm();
-  if (n > gains.torque_norm_max) {
-    tau *= gains.torque_norm_max / n;
-    saturated = true;
-  }
-  const Vec3 tau_clip = tau.cwiseMax(-limits.torque_max_body).cwiseMin(limits.torque_max_body);
-  w.torque_clipped = saturated || (tau_clip - tau).norm() > 1e-12;
-  w.u_body << f_clip, tau_clip;
+  w.tau_feedback_body = c.tau_body - ref.torque_body;
+  w.torque_clipped = c.saturated;
+  w.u_body << f_clip, c.tau_body;
   return w;
 }
 

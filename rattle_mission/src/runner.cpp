@@ -116,10 +116,7 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
   const tube_mpc::TubeMpcSettings ts = tube_mpc::TubeMpcSettings::load(cfg + "/tube_mpc.yaml");
   tube_mpc::TubeMpc mpc(ts, tube_mpc::worldForceLimit(ts, sc.robot.planning_force_max));
   mpc.applyEstimate(0.0, sc.prior.theta0(0), sc.prior.variance0(0));
-  tube_mpc::AttitudePdGains pd;
-  pd.kp = ts.attitude_kp;
-  pd.kd = ts.attitude_kd;
-  pd.torque_norm_max = ts.torque_norm_max_Nm;
+  const tube_mpc::AttitudeControlGains attitude_gains = tube_mpc::attitudeGains(ts);
   WrenchLimits limits;
   limits.force_max_body = sc.robot.planning_force_max;
   limits.torque_max_body = sc.robot.planning_torque_max;
@@ -306,7 +303,8 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
     }
     // Attitude reference at the wrench rate (the plan's attitude, rate and torque).
     att_ref = choice.plan ? model::sampleTrajectory(*choice.plan, t) : choice.hold;
-    const ComposedWrench w = composeWrench(force_world, s.q_world_body, s.omega_body, att_ref, pd, limits);
+    const ComposedWrench w = composeWrench(force_world, s.q_world_body, s.omega_body, att_ref, attitude_gains,
+                                           snap.theta.tail<3>(), limits);
     const model::Input applied = sim.applyCommand(w.u_body);
     est.addWrench(t, applied);
     ++wrench_count;

@@ -112,10 +112,8 @@ TEST(Glue, ReferenceChoiceLocalThenGlobalThenHold) {
 }
 
 TEST(Glue, WrenchRotatesClipsAndAddsTheTorqueFeedforward) {
-  tube_mpc::AttitudePdGains g;
-  g.kp = 0.05;
-  g.kd = 0.3;
-  g.torque_norm_max = 0.015;
+  tube_mpc::AttitudeControlGains g;  // wn 0.4 rad/s, zeta 1, norm cap 0.026 N m
+  const Vec3 inertia(0.153, 0.143, 0.162);
   mission::WrenchLimits lim;
   lim.force_max_body = Vec3::Constant(0.15);
   lim.torque_max_body = Vec3::Constant(0.015);
@@ -123,20 +121,25 @@ TEST(Glue, WrenchRotatesClipsAndAddsTheTorqueFeedforward) {
   ref.q_world_body = kYaw90;
   ref.torque_body = Vec3(0.004, -0.003, 0.002);
   // On the reference: the torque is the feed-forward, the force the world force in body axes.
-  mission::ComposedWrench w = mission::composeWrench(Vec3(0.05, 0.02, 0.0), kYaw90, Vec3::Zero(), ref, g, lim);
+  mission::ComposedWrench w =
+      mission::composeWrench(Vec3(0.05, 0.02, 0.0), kYaw90, Vec3::Zero(), ref, g, inertia, lim);
   EXPECT_LT((w.u_body.tail<3>() - ref.torque_body).norm(), 1e-15);
+  EXPECT_LT(w.tau_feedback_body.norm(), 1e-15);
   EXPECT_LT((kYaw90 * Vec3(w.u_body.head<3>()) - Vec3(0.05, 0.02, 0.0)).norm(), 1e-15);
   EXPECT_FALSE(w.force_clipped);
   EXPECT_FALSE(w.torque_clipped);
-  // Off the reference: feedback is added; beyond the limits: clipped and reported.
-  w = mission::composeWrench(Vec3(0.3, 0.0, 0.0), kYaw90, Vec3(0.0, 0.0, 0.01), ref, g, lim);
+  // Off the reference: a rate error adds damping feedback (2 zeta wn J_zz per rad/s, plus the
+  // gyroscopic term, zero for a rate about one principal axis); beyond the limits: clipped, reported.
+  ref.torque_body.setZero();
+  w = mission::composeWrench(Vec3(0.3, 0.0, 0.0), kYaw90, Vec3(0.0, 0.0, 0.01), ref, g, inertia, lim);
   EXPECT_TRUE(w.force_clipped);
   EXPECT_LE(w.u_body.head<3>().cwiseAbs().maxCoeff(), 0.15 + 1e-15);
-  EXPECT_LT((w.tau_feedback_body - Vec3(0, 0, -g.kd * 0.01)).norm(), 1e-15);
+  const double kd = 2.0 * g.damping_ratio * g.natural_frequency_radps * inertia(2);
+  EXPECT_LT((w.tau_feedback_body - Vec3(0, 0, -kd * 0.01)).norm(), 1e-12);
   ref.torque_body = Vec3(0.02, 0.0, 0.0);
-  w = mission::composeWrench(Vec3::Zero(), kYaw90, Vec3::Zero(), ref, g, lim);
+  w = mission::composeWrench(Vec3::Zero(), kYaw90, Vec3::Zero(), ref, g, inertia, lim);
   EXPECT_TRUE(w.torque_clipped);
-  EXPECT_NEAR(w.u_body.tail<3>().norm(), 0.015, 1e-15);
+  EXPECT_NEAR(w.u_body(3), 0.015, 1e-15);
 }
 
 TEST(Glue, RobustWorldKeepsTheTubeOutOfObstaclesAndBounds) {

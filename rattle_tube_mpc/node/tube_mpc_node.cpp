@@ -17,7 +17,7 @@
 #include "rattle/msgs/conversions.h"
 #include "rattle/msgs/names.h"
 #include "rattle/msgs/node_support.h"
-#include "rattle/tube_mpc/attitude_pd.h"
+#include "rattle/tube_mpc/attitude_control.h"
 #include "rattle/tube_mpc/plan.h"
 #include "rattle/tube_mpc/tube_mpc.h"
 #include "tube_mpc_conversions.h"
@@ -40,9 +40,8 @@ class TubeMpcNode {
     world_frame_ = scenario_.world.frame_id;
     limits_.force_max_body = scenario_.robot.planning_force_max;
     limits_.torque_max_body = scenario_.robot.planning_torque_max;
-    pd_.kp = settings_.attitude_kp;
-    pd_.kd = settings_.attitude_kd;
-    pd_.torque_norm_max = settings_.torque_norm_max_Nm;
+    attitude_gains_ = tmpc::attitudeGains(settings_);
+    inertia_diag_hat_ = scenario_.prior.theta0.tail<3>();  // until the estimator speaks
     mpc_ = std::make_unique<tmpc::TubeMpc>(settings_, tmpc::worldForceLimit(settings_, limits_.force_max_body));
     timer_.setDeadline(settings_.dt_s);
     timer_.setSlowdown(msgs::slowdownParam(pnh));
@@ -99,6 +98,12 @@ class TubeMpcNode {
     }
     mpc_->offerEstimate(ros::Time::now().toSec(), m.mass, m.covariance[0]);
     reportTubeUpdate();
+    const Vec3 inertia(m.inertia[0], m.inertia[1], m.inertia[2]);
+    if ((inertia.array() > 0.0).all()) {
+      inertia_diag_hat_ = inertia;
+    } else {
+      rejects_.reject("estimate", "non-positive inertia (attitude control keeps the previous one)");
+    }
   }
 
   void onLocalPlan(const rattle::Trajectory& m) { onPlan(m, true, "local plan"); }
@@ -217,7 +222,8 @@ class TubeMpcNode {
       const mission::ReferenceChoice choice = selector_.select(now.toSec());
       const model::TrajectoryPoint att_ref = choice.plan ? model::sampleTrajectory(*choice.plan, now.toSec()) : choice.hold;
       const mission::ComposedWrench w = mission::composeWrench(force_world_, model::quatFromState(x_),
-                                                               x_.segment<3>(model::kOmega), att_ref, pd_, limits_);
+                                                               x_.segment<3>(model::kOmega), att_ref, attitude_gains_,
+                                                               inertia_diag_hat_, limits_);
       if (w.force_clipped) {
         ROS_WARN_THROTTLE(5.0, "rattle_tube_mpc_node: body force clipped to the robot's planning_force_max");
       }
@@ -226,7 +232,8 @@ class TubeMpcNode {
       // No valid controller output but a usable attitude: hold the attitude (no force).
       const mission::ReferenceChoice choice = selector_.select(now.toSec());
       const mission::ComposedWrench w = mission::composeWrench(Vec3::Zero(), model::quatFromState(x_),
-                                                               x_.segment<3>(model::kOmega), choice.hold, pd_, limits_);
+                                                               x_.segment<3>(model::kOmega), choice.hold,
+                                                               attitude_gains_, inertia_diag_hat_, limits_);
       if (odomUsable(now, &why)) u.tail<3>() = w.u_body.tail<3>();
     }
     wrench_pub_.publish(msgs::toWrenchMsg(u, now, names::kBodyFrame));
@@ -236,7 +243,8 @@ class TubeMpcNode {
   tmpc::TubeMpcSettings settings_;
   model::Scenario scenario_;
   std::unique_ptr<tmpc::TubeMpc> mpc_;
-  tmpc::AttitudePdGains pd_;
+  tmpc::AttitudeControlGains attitude_gains_;
+  Vec3 inertia_diag_hat_{Vec3::Ones()};  ///< latest inertia estimate (prior until the first one)
   std::string world_frame_;
   mission::WrenchLimits limits_;
 

@@ -14,7 +14,7 @@
 #include "rattle/local_planner/local_planner.h"
 #include "rattle/model/trajectory.h"
 #include "rattle/model/world.h"
-#include "rattle/tube_mpc/attitude_pd.h"
+#include "rattle/tube_mpc/attitude_control.h"
 
 namespace rattle {
 namespace mission {
@@ -78,18 +78,19 @@ struct WrenchLimits {
 
 struct ComposedWrench {
   model::Input u_body{model::Input::Zero()};  ///< [F_body, tau_body] sent to the robot
-  Vec3 tau_feedforward_body{Vec3::Zero()};
-  Vec3 tau_feedback_body{Vec3::Zero()};
+  Vec3 tau_feedforward_body{Vec3::Zero()};  ///< the reference's (planned) torque
+  Vec3 tau_feedback_body{Vec3::Zero()};     ///< what the attitude control adds to it (after the caps)
   bool force_clipped{false};   ///< a body axis of the force exceeded its limit
   bool torque_clipped{false};  ///< the torque norm cap or a body-axis limit was active
 };
 
 /// Body wrench from the controller's world force and the attitude reference: F_body = R^T F_world
-/// clipped per body axis; tau = attitude control (feed-forward torque of the reference + feedback
-/// on the attitude and rate errors) capped in norm and clipped per body axis.
+/// clipped per body axis; tau = tube_mpc::attitudeControl (the reference's torque as feed-forward,
+/// feedback on the attitude and rate errors scaled by the current inertia estimate), capped in
+/// norm and clipped per body axis.
 ComposedWrench composeWrench(const Vec3& force_world, const Eigen::Quaterniond& q_world_body, const Vec3& omega_body,
-                             const model::TrajectoryPoint& attitude_ref, const tube_mpc::AttitudePdGains& gains,
-                             const WrenchLimits& limits);
+                             const model::TrajectoryPoint& attitude_ref, const tube_mpc::AttitudeControlGains& gains,
+                             const Vec3& inertia_diag_hat, const WrenchLimits& limits);
 
 /// The world the local planner plans in, robust to the tube: the robot's centre stays within the
 /// tube's position extents z_extent_world (per world axis, m) of the nominal, so every obstacle is
