@@ -63,3 +63,8 @@ endif()
 rattle_add_gtest(rattle_mission_in_process_test
   SOURCES test/test_mission_in_process.cpp
   DEPS rattle_sim rattle_estimator rattle_global_planner rattle_local_planner rattle_tube_mpc)
+
+# Does the local planner's predicted information match what the estimator extracts in flight?
+rattle_add_gtest(rattle_information_prediction_test
+  SOURCES test/test_information_prediction.cpp
+  DEPS rattle_sim rattle_estimator rattle_local_planner)

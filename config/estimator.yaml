@@ -16,6 +16,7 @@ measurement_noise:                        # standard deviations
   velocity_sigma: 2.2e-3                  # m/s, odometry v_world
   omega_sigma: 1.0e-3                     # rad/s, angular rate omega_body
   accel_sigma: 2.2e-3                     # m/s^2, IMU linear acceleration (body axes)
+  rate_hz: 62.5                           # Hz, samples per second of odometry and of the IMU (each)
 
 channels:
   use_odom_omega: false                   # the simulator's odometry and IMU carry the same rate sample

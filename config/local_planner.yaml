@@ -20,12 +20,9 @@ obstacles:
   inter_sample_margin: true   # add 0.5 dt (|v_max| + 0.5 dt |F_max| / m): clearance holds between nodes too
   margin: 0.0                 # m, extra clearance beyond the robot radius
   support_epsilon: 1.0e-3     # m, smoothing of the support function (conservative by at most this)
-information:
+information:                 # the measurement model (channels, noise, rate) is the estimator's: config/estimator.yaml + scenario
   variant: prior_aware        # prior_aware: Gamma' diag((P^-1 + F)^-1) | plain: Gamma' diag((F + reg)^-1)
   plain_regularisation: [0.01, 10.0, 10.0, 10.0]   # plain variant only: [1/kg^2, 1/(kg m^2)^2 x3]
-  accel_sigma: 2.236e-3       # m/s^2, the estimator's accelerometer noise (variance 5e-6)
-  omega_sigma: 1.581e-2       # rad/s, the estimator's gyro noise (variance 2.5e-4)
-  measurement_rate_hz: 62.5   # samples per second used by the estimator
   weighting:                  # CovarWeight (paper, Fig. "algo"); flight values
     mode: covariance          # none | covariance | fixed
     alpha: 2.2

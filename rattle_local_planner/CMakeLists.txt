@@ -13,4 +13,5 @@ rattle_add_gtest(rattle_local_planner_test
   SOURCES test/test_covar_weight.cpp test/test_derivatives.cpp test/test_planner.cpp
   DEPS rattle_local_planner)
 
-rattle_add_node(rattle_local_planner_node SOURCES node/local_planner_node.cpp DEPS rattle_local_planner)
+# The node reads the estimator's settings for its measurement model (nodes may use any component).
+rattle_add_node(rattle_local_planner_node SOURCES node/local_planner_node.cpp DEPS rattle_local_planner rattle_estimator)

@@ -1,5 +1,5 @@
 rattle_add_core(rattle_model
-  SOURCES src/rigid_body.cpp src/world.cpp src/config.cpp src/scenario.cpp
+  SOURCES src/rigid_body.cpp src/world.cpp src/config.cpp src/scenario.cpp src/measurement.cpp
   DEPS yaml-cpp)
 
 rattle_add_gtest(rattle_model_test

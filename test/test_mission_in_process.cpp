@@ -70,7 +70,7 @@ TEST_P(MissionInProcess, TwoWallsReachesGoalSafelyLearnsAndFeedsEstimatesForward
   // The outcome must not depend on this machine's load: the solver budget here is its iteration
   // limit, not the wall clock (the deadline path is tested in the local planner's own tests).
   ls.wall_time_budget_s = 120.0;
-  local_planner::LocalPlanner lp(ls);
+  local_planner::LocalPlanner lp(ls, es.measurementModel());
 
   const tube_mpc::TubeMpcSettings ts = tube_mpc::TubeMpcSettings::load(kRoot + "/config/tube_mpc.yaml");
   tube_mpc::TubeMpc mpc(ts, tube_mpc::worldForceLimit(ts, sc.robot.planning_force_max));
@@ -147,6 +147,7 @@ TEST_P(MissionInProcess, TwoWallsReachesGoalSafelyLearnsAndFeedsEstimatesForward
       req.covariance = snap.covariance;
       req.reference = &global_ref;
       req.world = sc.world;
+      req.motion_tracked_s = t;  // the estimator tracks the motion from the first sample at t = 0
       const local_planner::LocalPlan plan = lp.plan(req);
       ++local_plans;
       const Vec3 r0 = s.r_world;

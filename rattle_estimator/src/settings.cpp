@@ -51,6 +51,7 @@ EstimatorSettings EstimatorSettings::load(const std::string& file) {
   s.velocity_sigma = mn.getPositive("velocity_sigma");
   s.omega_sigma = mn.getPositive("omega_sigma");
   s.accel_sigma = mn.getPositive("accel_sigma");
+  s.measurement_rate_hz = mn.getPositive("rate_hz");
 
   const ConfigNode ch = root["channels"];
   s.use_odom_omega = ch.getBool("use_odom_omega");
@@ -71,6 +72,7 @@ EstimatorSettings EstimatorSettings::load(const std::string& file) {
   s.degraded_reject_fraction = root["health"].getPositive("degraded_reject_fraction");
   s.publish_rate_hz = root["node"].getPositive("publish_rate_hz");
 
+  s.origin = file;
   s.validate(file);
   return s;
 }
@@ -93,6 +95,9 @@ void EstimatorSettings::validate(const std::string& file) const {
   for (int i = 0; i < 4; ++i) {
     if (!(log_theta_psd(i) >= 0.0) || !std::isfinite(log_theta_psd(i)))
       fail("process_noise.log_theta_psd", "non-negative numbers", num(log_theta_psd(i)));
+  }
+  if (!(measurement_rate_hz > 0.0 && measurement_rate_hz <= 10000.0)) {
+    fail("measurement_noise.rate_hz", "a rate in (0, 10000] Hz", num(measurement_rate_hz));
   }
   for (double sigma : {attitude_sigma, velocity_sigma, omega_sigma, accel_sigma}) {
     if (!(sigma > 0.0) || !std::isfinite(sigma)) fail("measurement_noise", "positive standard deviations", num(sigma));
@@ -133,6 +138,8 @@ void EstimatorSettings::applyScenario(const model::Scenario& sc) {
   velocity_sigma = sn.velocity_sigma;
   omega_sigma = sn.omega_sigma;
   accel_sigma = sn.accel_sigma;
+  measurement_rate_hz = sn.rate_hz;
+  origin = sc.file;
   const double hold_s = 1.0 / sn.rate_hz;
   if (sc.process_noise.model == model::ProcessNoise::Model::kNone) {
     force_psd.setZero();
@@ -144,6 +151,25 @@ void EstimatorSettings::applyScenario(const model::Scenario& sc) {
     torque_psd = k * sc.process_noise.torque_sigma.cwiseAbs2() * hold_s;
   }
   validate(sc.file);
+}
+
+model::MeasurementModel EstimatorSettings::measurementModel() const {
+  model::MeasurementModel mm;
+  mm.origin = origin;
+  mm.rate_hz = measurement_rate_hz;
+  mm.use_attitude = true;  // every odometry update uses the attitude and v_world
+  mm.use_velocity = true;
+  mm.use_odom_omega = use_odom_omega;
+  mm.use_imu_omega = use_imu_omega;
+  mm.use_imu_accel = use_imu_accel;
+  mm.attitude_sigma = attitude_sigma;
+  mm.velocity_sigma = velocity_sigma;
+  mm.omega_sigma = omega_sigma;
+  mm.accel_sigma = accel_sigma;
+  mm.force_psd = force_psd;
+  mm.torque_psd = torque_psd;
+  mm.validate();
+  return mm;
 }
 
 std::string EstimatorSettings::summary() const {

@@ -18,7 +18,7 @@ int main(int argc, char** argv) {
   settings.wall_time_budget_s = 30.0;
   const auto sc = model::Scenario::load(root + "/config/scenarios/iss_two_walls.yaml");
   const ReferenceTrajectory ref = iss::issReference(sc);
-  LocalPlanner planner(settings);
+  LocalPlanner planner(settings, iss::issMeasurementModel(sc));
   std::printf("%s\n", settings.summary().c_str());
 
   model::BenchEntries entries;

@@ -22,6 +22,7 @@
 #include <thread>
 #include <visualization_msgs/MarkerArray.h>
 
+#include "rattle/estimator/settings.h"
 #include "rattle/local_planner/local_planner.h"
 #include "rattle/model/rigid_body.h"
 #include "rattle/model/scenario.h"
@@ -58,6 +59,7 @@ struct Snapshot {
   model::Theta theta{model::Theta::Zero()};
   model::Mat4 covariance{model::Mat4::Identity()};
   model::World world;
+  double motion_tracked_s{std::numeric_limits<double>::infinity()};
 };
 
 class LocalPlannerNode {
@@ -69,7 +71,15 @@ class LocalPlannerNode {
         scenario_(msgs::loadOrDie<model::Scenario>(kNodeName, [&] {
           return model::Scenario::load(msgs::requireStringParam(pnh, "scenario"));
         })),
-        planner_(settings_),
+        measurement_(msgs::loadOrDie<model::MeasurementModel>(kNodeName, [&] {
+          // The estimator's own settings and scenario, as the estimator node applies them: the
+          // plans' Fisher information uses the estimator's measurement model.
+          estimator::EstimatorSettings es =
+              estimator::EstimatorSettings::load(msgs::requireStringParam(pnh, "estimator_settings"));
+          es.applyScenario(scenario_);
+          return es.measurementModel();
+        })),
+        planner_(settings_, measurement_),
         status_(nh, kNodeName) {
     pnh.param("replan_period", replan_period_s_, 12.0);
     pnh.param("max_state_age", max_state_age_s_, 1.0);
@@ -144,6 +154,7 @@ class LocalPlannerNode {
     }
     theta_ = th;
     covariance_ = P;
+    if (!have_estimate_) first_estimate_stamp_ = m.header.stamp;
     have_estimate_ = true;
   }
 
@@ -243,6 +254,7 @@ class LocalPlannerNode {
       req.covariance = snap.covariance;
       req.reference = &ref;
       req.world = snap.world;
+      req.motion_tracked_s = snap.motion_tracked_s;
       LocalPlan plan;
       try {
         plan = planner_.plan(req);
@@ -290,6 +302,7 @@ class LocalPlannerNode {
     s->global = global_;
     s->x0 = state_;
     s->stamp = state_stamp_;
+    s->motion_tracked_s = std::max(0.0, (state_stamp_ - first_estimate_stamp_).toSec());
     s->theta = theta_;
     s->covariance = covariance_;
     s->world = world_;
@@ -403,6 +416,7 @@ class LocalPlannerNode {
   // Fixed after construction.
   LocalPlannerSettings settings_;
   model::Scenario scenario_;
+  model::MeasurementModel measurement_;
   double replan_period_s_{12.0};
   double max_state_age_s_{1.0};
   double slowdown_{1.0};
@@ -432,6 +446,7 @@ class LocalPlannerNode {
   model::Theta theta_{model::Theta::Zero()};
   model::Mat4 covariance_{model::Mat4::Identity()};
   bool have_estimate_{false};
+  ros::Time first_estimate_stamp_;  ///< stamp of the first estimate: the estimator tracks the motion since about then
   std::shared_ptr<const GlobalPlan> global_;
 
   std::thread worker_;  // last: started in the constructor body, joined by stop()

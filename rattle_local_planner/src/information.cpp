@@ -1,5 +1,6 @@
 #include "rattle/local_planner/information.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -31,29 +32,59 @@ FisherVec packFisher(const Mat4& F) {
   return f;
 }
 
-FisherModel FisherModel::make(const LocalPlannerSettings& s, double mass) {
+FisherModel FisherModel::make(const model::MeasurementModel& mm, const Theta& theta, double dt, int steps,
+                              double motion_tracked_s) {
+  mm.validate();
   FisherModel fm;
-  const double ns = s.dt_s * s.measurement_rate_hz;
-  fm.c_mass = ns / (std::pow(mass, 4) * s.accel_sigma * s.accel_sigma);
-  fm.c_omega = ns / (s.omega_sigma * s.omega_sigma);
+  fm.steps = steps;
+  const double ns = dt * mm.rate_hz;
+  const double m = theta(0);
+  fm.c_accel = ns * mm.accelWeight() / std::pow(m, 4);
+  fm.c_vel = ns * mm.velocityWeight() / (m * m);
+  fm.c_omega = ns * mm.omegaWeight();
+  fm.c_att = ns * mm.attitudeWeight();
+  const std::vector<model::MeasurementModel::Gains> g = mm.motionFilterGains(theta, motion_tracked_s, dt, steps);
+  fm.gain.resize(static_cast<size_t>(steps));
+  fm.vel_decay.resize(static_cast<size_t>(steps));
+  fm.vel_gain.resize(static_cast<size_t>(steps));
+  for (int k = 0; k < steps; ++k) {
+    const size_t kk = static_cast<size_t>(k);
+    fm.gain[kk] = g[kk].attitude;
+    const double x = g[kk].velocity * dt;
+    fm.vel_decay[kk] = std::exp(-x);
+    fm.vel_gain[kk] = x > 1e-12 ? -std::expm1(-x) / x : 1.0;
+  }
   return fm;
+}
+
+InfoState informationStep(const FisherModel& fm, int k, const State& xk, const State& xk1, const model::Input& uk,
+                          const Theta& theta, double dt, const InfoState& ik) {
+  const double inertia[3] = {theta(1), theta(2), theta(3)};
+  double z[kNz], out[kNz];
+  for (int i = 0; i < 3; ++i) z[i] = xk(model::kOmega + i);
+  for (int i = 0; i < 18; ++i) z[3 + i] = ik(i);
+  const double tau[3] = {uk(3), uk(4), uk(5)};
+  const size_t kk = static_cast<size_t>(k);
+  rk4AttitudeInformation(z, tau, inertia, fm.gain[kk].data(), dt, out);
+  InfoState next;
+  for (int i = 0; i < 18; ++i) next(i) = out[3 + i];
+  next.tail<3>() = fm.vel_decay[kk] * ik.tail<3>() +
+                   fm.vel_gain[kk] * (xk1.segment<3>(model::kVel) - xk.segment<3>(model::kVel));
+  return next;
 }
 
 Mat4 planFisher(const std::vector<model::State>& x, const std::vector<model::Input>& u, const Theta& theta,
                 double dt, const FisherModel& fm) {
   Mat4 F = Mat4::Zero();
-  const double inertia[3] = {theta(1), theta(2), theta(3)};
-  double z[12] = {0.0};
-  const size_t n = std::min(u.size(), x.empty() ? size_t{0} : x.size() - 1);
+  const size_t n = std::min({u.size(), x.empty() ? size_t{0} : x.size() - 1, static_cast<size_t>(fm.steps)});
+  InfoState z = InfoState::Zero();
   for (size_t k = 0; k < n; ++k) {
-    F(0, 0) += fm.c_mass * u[k].head<3>().squaredNorm();
-    for (int i = 0; i < 3; ++i) z[i] = x[k](model::kOmega + i);
-    const double tau[3] = {u[k](3), u[k](4), u[k](5)};
-    double out[12];
-    rk4Sensitivity(z, tau, inertia, dt, out);
-    for (int i = 0; i < 12; ++i) z[i] = out[i];
-    Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> S(z + 3);
-    F.bottomRightCorner<3, 3>() += fm.c_omega * S.transpose() * S;
+    F(0, 0) += fm.c_accel * u[k].head<3>().squaredNorm();
+    z = informationStep(fm, static_cast<int>(k), x[k], x[k + 1], u[k], theta, dt, z);
+    const double nu = fm.nodeWeight(static_cast<int>(k) + 1);
+    Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> Sw(z.data()), Sp(z.data() + 9);
+    F(0, 0) += nu * fm.c_vel * z.tail<3>().squaredNorm();
+    F.bottomRightCorner<3, 3>() += nu * (fm.c_omega * Sw.transpose() * Sw + fm.c_att * Sp.transpose() * Sp);
   }
   return F;
 }

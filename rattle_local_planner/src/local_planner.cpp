@@ -151,10 +151,12 @@ void startAwareBounds(const State& x0, const model::Bounds& bounds, int N, doubl
   }
 }
 
-LocalPlanner::LocalPlanner(const LocalPlannerSettings& settings) : settings_(settings), solver_(new Solver) {
+LocalPlanner::LocalPlanner(const LocalPlannerSettings& settings, const model::MeasurementModel& measurement)
+    : settings_(settings), measurement_(measurement), solver_(new Solver) {
   if (settings_.horizon_steps < 2 || !(settings_.dt_s > 0.0)) {
     throw std::invalid_argument("LocalPlanner: horizon_steps must be >= 2 and dt > 0");
   }
+  measurement_.validate();  // model::ConfigError naming the estimator settings' file and field
   for (bool warm : {false, true}) {
     auto& app = warm ? solver_->warm.app : solver_->cold.app;
     app = IpoptApplicationFactory();
@@ -207,6 +209,7 @@ std::string LocalPlanner::validate(const PlanRequest& req) const {
   if (qn < 0.9 || qn > 1.1) return "state quaternion is not unit";
   if (!req.theta_hat.allFinite() || (req.theta_hat.array() <= 0.0).any()) return "parameter estimate not positive";
   if (!req.covariance.allFinite()) return "covariance is not finite";
+  if (std::isnan(req.motion_tracked_s) || req.motion_tracked_s < 0.0) return "motion_tracked_s is not >= 0";
   if ((req.covariance - req.covariance.transpose()).cwiseAbs().maxCoeff() >
       1e-9 * std::max(1.0, req.covariance.cwiseAbs().maxCoeff())) {
     return "covariance is not symmetric";
@@ -260,7 +263,7 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
   p.q_terminal = settings_.terminal_scale * p.q_stage;
   p.r_input << settings_.weight_force, settings_.weight_torque;
   p.information = InformationCost::make(settings_, req.covariance, out.gamma);
-  p.fisher_model = FisherModel::make(settings_, req.theta_hat(0));
+  p.fisher_model = FisherModel::make(measurement_, req.theta_hat, dt, N, req.motion_tracked_s);
   for (int q = 0; q < kNf; ++q) {
     int a, b;
     fisherEntry(q, &a, &b);
@@ -377,16 +380,12 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
     }
     w.segment<13>(0) = p.x0;
     w.segment<6>(nlp->blockIndex(N) + PlannerNlp::kU).setZero();
-    const double inertia[3] = {p.theta(1), p.theta(2), p.theta(3)};
-    w.segment<9>(PlannerNlp::kS).setZero();
+    w.segment<kNinfo>(PlannerNlp::kS).setZero();
     for (int k = 0; k < N; ++k) {
-      const int b = nlp->blockIndex(k);
-      double z[12], tau[3], o[12];
-      for (int i = 0; i < 3; ++i) z[i] = w(b + model::kOmega + i);
-      for (int i = 0; i < 9; ++i) z[3 + i] = w(b + PlannerNlp::kS + i);
-      for (int i = 0; i < 3; ++i) tau[i] = w(b + PlannerNlp::kU + 3 + i);
-      rk4Sensitivity(z, tau, inertia, dt, o);
-      for (int i = 0; i < 9; ++i) w(nlp->blockIndex(k + 1) + PlannerNlp::kS + i) = o[3 + i];
+      const int b = nlp->blockIndex(k), bn = nlp->blockIndex(k + 1);
+      w.segment<kNinfo>(bn + PlannerNlp::kS) =
+          informationStep(p.fisher_model, k, w.segment<13>(b), w.segment<13>(bn), w.segment<6>(b + PlannerNlp::kU),
+                          p.theta, dt, w.segment<kNinfo>(b + PlannerNlp::kS));
     }
     std::vector<double> c(static_cast<size_t>(nlp->numConstraints()));
     w.segment<kNf>(nlp->fisherIndex()).setZero();

@@ -18,19 +18,52 @@ namespace {
 
 constexpr double kInf = 1e19;
 constexpr int kRowsPerStage = PlannerNlp::kRowsPerStage;
+constexpr int kU = PlannerNlp::kU;
 // Active (nonlinear) variables of the rigid-body step inside a block: q, omega, F, tau.
-constexpr int kPhiMap[13] = {6, 7, 8, 9, 10, 11, 12, 22, 23, 24, 25, 26, 27};
-// Variables of the sensitivity step inside a block: omega, S, tau.
-constexpr int kPsiMap[15] = {10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 25, 26, 27};
+constexpr int kPhiMap[13] = {6, 7, 8, 9, 10, 11, 12, kU, kU + 1, kU + 2, kU + 3, kU + 4, kU + 5};
+// Variables of the attitude information step inside a block: omega, S_w, S_phi (consecutive), tau.
+constexpr int kPsiN = kNz + 3;
+constexpr int kPsiRows = kNz - 3;  // S_w and S_phi rows
+inline int psiVar(int i) { return i < kNz ? 10 + i : kU + 3 + (i - kNz); }
+// (omega, tau): the variables Psi is nonlinear in.
+constexpr int kZMap[6] = {10, 11, 12, kU + 3, kU + 4, kU + 5};
 
 template <bool kSecond>
-void sensitivityStep(const double* block, const double* inertia, double dt, Dual<15, kSecond>* out) {
-  using D = Dual<15, kSecond>;
-  D z[12];
+void sensitivityStep(const double* block, const double* inertia, const double* gain, double dt,
+                     Dual<kPsiN, kSecond>* out) {
+  using D = Dual<kPsiN, kSecond>;
+  D z[kNz];
   D tau[3];
-  for (int i = 0; i < 12; ++i) z[i] = D::variable(block[kPsiMap[i]], i);
-  for (int i = 0; i < 3; ++i) tau[i] = D::variable(block[kPsiMap[12 + i]], 12 + i);
-  rk4Sensitivity(z, tau, inertia, dt, out);
+  for (int i = 0; i < kNz; ++i) z[i] = D::variable(block[psiVar(i)], i);
+  for (int i = 0; i < 3; ++i) tau[i] = D::variable(block[psiVar(kNz + i)], kNz + i);
+  rk4AttitudeInformation(z, tau, inertia, gain, dt, out);
+}
+
+// Structural nonzeros of the Hessian inside one block (lower and upper), built once.
+struct BlockPattern {
+  bool nz[PlannerNlp::kBlock][PlannerNlp::kBlock];
+  BlockPattern() {
+    constexpr int B = PlannerNlp::kBlock;
+    for (int a = 0; a < B; ++a)
+      for (int c = 0; c < B; ++c) nz[a][c] = a == c;
+    auto mark = [this](int a, int c) { nz[a][c] = nz[c][a] = true; };
+    for (int a : kPhiMap)
+      for (int c : kPhiMap) mark(a, c);
+    for (int a : kZMap) {
+      for (int c : kZMap) mark(a, c);
+      for (int i = 0; i < kPsiRows; ++i) mark(PlannerNlp::kS + i, a);
+    }
+    for (int r = 0; r < 3; ++r)
+      for (int a = 0; a < 3; ++a)
+        for (int c = 0; c < 3; ++c) {
+          mark(PlannerNlp::kS + 3 * r + a, PlannerNlp::kS + 3 * r + c);
+          mark(PlannerNlp::kP + 3 * r + a, PlannerNlp::kP + 3 * r + c);
+        }
+  }
+};
+const BlockPattern& blockPattern() {
+  static const BlockPattern p;
+  return p;
 }
 
 }  // namespace
@@ -74,16 +107,24 @@ void PlannerNlp::setProblem(const NlpProblem& p) {
 }
 
 FisherVec PlannerNlp::fisherIncrement(const double* w, int k) const {
+  const FisherModel& fm = p_.fisher_model;
   FisherVec F = FisherVec::Zero();
   const double* u = w + blockIndex(k) + kU;
-  F(0) = p_.fisher_model.c_mass * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+  const double nu = fm.nodeWeight(k + 1);
+  const double* vw = w + blockIndex(k + 1) + kW;
+  F(0) = fm.c_accel * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]) +
+         nu * fm.c_vel * (vw[0] * vw[0] + vw[1] * vw[1] + vw[2] * vw[2]);
   const double* S = w + blockIndex(k + 1) + kS;
+  const double* P = w + blockIndex(k + 1) + kP;
   for (int q = 1; q < kNf; ++q) {
     int a, b;
     fisherEntry(q, &a, &b);
-    double acc = 0.0;
-    for (int r = 0; r < 3; ++r) acc += S[3 * r + a - 1] * S[3 * r + b - 1];
-    F(q) = p_.fisher_model.c_omega * acc;
+    double sw = 0.0, sp = 0.0;
+    for (int r = 0; r < 3; ++r) {
+      sw += S[3 * r + a - 1] * S[3 * r + b - 1];
+      sp += P[3 * r + a - 1] * P[3 * r + b - 1];
+    }
+    F(q) = nu * (fm.c_omega * sw + fm.c_att * sp);
   }
   return F;
 }
@@ -130,13 +171,18 @@ void PlannerNlp::constraints(const double* w, double* c) const {
     const State xn = model::rk4Step(x, u, p_.theta, p_.dt);
     const int row = kRowsPerStage * k;
     for (int i = 0; i < 13; ++i) c[row + i] = w[bn + i] - xn(i);
-    double z[12];
+    double z[kNz];
     double tau[3];
-    for (int i = 0; i < 12; ++i) z[i] = w[b + kPsiMap[i]];
-    for (int i = 0; i < 3; ++i) tau[i] = w[b + kPsiMap[12 + i]];
-    double out[12];
-    rk4Sensitivity(z, tau, inertia_, p_.dt, out);
-    for (int i = 0; i < 9; ++i) c[row + 13 + i] = w[bn + kS + i] - out[3 + i];
+    for (int i = 0; i < kNz; ++i) z[i] = w[b + psiVar(i)];
+    for (int i = 0; i < 3; ++i) tau[i] = w[b + psiVar(kNz + i)];
+    double out[kNz];
+    const size_t kk = static_cast<size_t>(k);
+    rk4AttitudeInformation(z, tau, inertia_, p_.fisher_model.gain[kk].data(), p_.dt, out);
+    for (int i = 0; i < kPsiRows; ++i) c[row + 13 + i] = w[bn + kS + i] - out[3 + i];
+    const double a = p_.fisher_model.vel_decay[kk], bk = p_.fisher_model.vel_gain[kk];
+    for (int i = 0; i < 3; ++i) {
+      c[row + 13 + kPsiRows + i] = w[bn + kW + i] - a * w[b + kW + i] - bk * (w[bn + 3 + i] - w[b + 3 + i]);
+    }
   }
   FisherVec total = FisherVec::Zero();
   for (int k = 0; k < p_.N; ++k) total += fisherIncrement(w, k);
@@ -167,7 +213,7 @@ int PlannerNlp::jacobian(const double* w, int* rows, int* cols, double* values) 
   };
   model::StateJac A = model::StateJac::Zero();
   model::InputJac B = model::InputJac::Zero();
-  Dual<15, false> out[12];
+  Dual<kPsiN, false> out[kNz];
   for (int k = 0; k < p_.N; ++k) {
     const int b = blockIndex(k);
     const int bn = blockIndex(k + 1);
@@ -176,45 +222,62 @@ int PlannerNlp::jacobian(const double* w, int* rows, int* cols, double* values) 
       const State x = Eigen::Map<const State>(w + b);
       const model::Input u = Eigen::Map<const model::Input>(w + b + kU);
       model::rk4Step(x, u, p_.theta, p_.dt, Vec3::Zero(), &A, &B, nullptr);
-      sensitivityStep<false>(w + b, inertia_, p_.dt, out);
+      sensitivityStep<false>(w + b, inertia_, p_.fisher_model.gain[static_cast<size_t>(k)].data(), p_.dt, out);
     }
     for (int i = 0; i < 13; ++i) {
       put(row + i, bn + i, 1.0);
       for (int j = 0; j < 13; ++j) put(row + i, b + j, -A(i, j));
       for (int j = 0; j < 6; ++j) put(row + i, b + kU + j, -B(i, j));
     }
-    for (int i = 0; i < 9; ++i) {
+    for (int i = 0; i < kPsiRows; ++i) {
       const int r = row + 13 + i;
       const auto& g = out[3 + i].g;
       put(r, bn + kS + i, 1.0);
-      for (int j = 0; j < 15; ++j) put(r, b + kPsiMap[j], -g(j));
+      for (int j = 0; j < kPsiN; ++j) put(r, b + psiVar(j), -g(j));
+    }
+    const double a = p_.fisher_model.vel_decay[static_cast<size_t>(k)];
+    const double bk = p_.fisher_model.vel_gain[static_cast<size_t>(k)];
+    for (int i = 0; i < 3; ++i) {
+      const int r = row + 13 + kPsiRows + i;
+      put(r, bn + kW + i, 1.0);
+      put(r, b + kW + i, -a);
+      put(r, bn + 3 + i, -bk);
+      put(r, b + 3 + i, bk);
     }
   }
   // Fisher definition rows: f_q - sum_k dF_k,q / s_q (dense border).
   const int rf = fisherRow();
   const int fi = fisherIndex();
   put(rf, fi, 1.0);
+  const FisherModel& fm = p_.fisher_model;
   for (int k = 0; k < p_.N; ++k) {
     const int b = blockIndex(k);
     for (int j = 0; j < 3; ++j) {
-      put(rf, b + kU + j, values ? -2.0 * p_.fisher_model.c_mass * w[b + kU + j] / p_.fisher_scale(0) : 0.0);
+      put(rf, b + kU + j, values ? -2.0 * fm.c_accel * w[b + kU + j] / p_.fisher_scale(0) : 0.0);
     }
+  }
+  for (int k = 1; k <= p_.N; ++k) {
+    const int b = blockIndex(k);
+    const double c = fm.nodeWeight(k) * fm.c_vel / p_.fisher_scale(0);
+    for (int j = 0; j < 3; ++j) put(rf, b + kW + j, values ? -2.0 * c * w[b + kW + j] : 0.0);
   }
   for (int q = 1; q < kNf; ++q) {
     int a, bb;
     fisherEntry(q, &a, &bb);
     const int ia = a - 1;
     const int ib = bb - 1;
-    const double c = p_.fisher_model.c_omega / p_.fisher_scale(q);
     put(rf + q, fi + q, 1.0);
     for (int k = 1; k <= p_.N; ++k) {
-      const int s0 = blockIndex(k) + kS;
-      for (int r = 0; r < 3; ++r) {
-        if (ia == ib) {
-          put(rf + q, s0 + 3 * r + ia, values ? -2.0 * c * w[s0 + 3 * r + ia] : 0.0);
-        } else {
-          put(rf + q, s0 + 3 * r + ia, values ? -c * w[s0 + 3 * r + ib] : 0.0);
-          put(rf + q, s0 + 3 * r + ib, values ? -c * w[s0 + 3 * r + ia] : 0.0);
+      for (int ch = 0; ch < 2; ++ch) {  // S_w, S_phi
+        const int s0 = blockIndex(k) + (ch == 0 ? kS : kP);
+        const double c = fm.nodeWeight(k) * (ch == 0 ? fm.c_omega : fm.c_att) / p_.fisher_scale(q);
+        for (int r = 0; r < 3; ++r) {
+          if (ia == ib) {
+            put(rf + q, s0 + 3 * r + ia, values ? -2.0 * c * w[s0 + 3 * r + ia] : 0.0);
+          } else {
+            put(rf + q, s0 + 3 * r + ia, values ? -c * w[s0 + 3 * r + ib] : 0.0);
+            put(rf + q, s0 + 3 * r + ib, values ? -c * w[s0 + 3 * r + ia] : 0.0);
+          }
         }
       }
     }
@@ -277,57 +340,67 @@ int PlannerNlp::hessian(const double* w, double sigma, const double* lambda, int
           const auto& g = a < 7 ? xb[6 + a].g : ub[a - 7].g;
           for (int c = 0; c < 13; ++c) H(kPhiMap[a], kPhiMap[c]) += g(c);
         }
-        // Sensitivity step Psi(z, S), z = (omega, tau), affine in S: the Hessian of -lambda_S^T Psi
-        // as the forward derivative (seeded on z) of its reverse-mode gradient. The gradient's z
-        // part gives the (z, z) block, its S part the mixed (S, z) block; the (S, S) block is zero.
+        // Attitude information step Psi(z, S), z = (omega, tau), affine in S = (S_w, S_phi): the
+        // Hessian of -lambda_S^T Psi as the forward derivative (seeded on z) of its reverse-mode
+        // gradient. The gradient's z part gives the (z, z) block, its S part the mixed (S, z)
+        // block; the (S, S) block is zero. (The velocity information rows are linear.)
         using D6f = Dual<6, false>;
-        D6f zz[12], tz[3], zb[12], tb[3];
+        D6f zz[kNz], tz[3], zb[kNz], tb[3];
         for (int i = 0; i < 3; ++i) {
           zz[i] = D6f::variable(w[b + 10 + i], i);
           tz[i] = D6f::variable(w[b + kU + 3 + i], 3 + i);
         }
-        for (int i = 0; i < 9; ++i) zz[3 + i] = D6f(w[b + kS + i]);
-        double ml[12] = {0.0, 0.0, 0.0};
-        for (int i = 0; i < 9; ++i) ml[3 + i] = -lambda[row + 13 + i];
-        rk4SensitivityVjp(zz, tz, inertia_, p_.dt, ml, zb, tb);
-        constexpr int kZMap[6] = {10, 11, 12, 25, 26, 27};
+        for (int i = 0; i < kPsiRows; ++i) zz[3 + i] = D6f(w[b + kS + i]);
+        double ml[kNz] = {0.0, 0.0, 0.0};
+        for (int i = 0; i < kPsiRows; ++i) ml[3 + i] = -lambda[row + 13 + i];
+        rk4AttitudeInformationVjp(zz, tz, inertia_, p_.fisher_model.gain[static_cast<size_t>(k)].data(), p_.dt, ml,
+                                  zb, tb);
         for (int a = 0; a < 6; ++a) {
           const auto& g = a < 3 ? zb[a].g : tb[a - 3].g;
           for (int c = 0; c < 6; ++c) H(kZMap[a], kZMap[c]) += g(c);
         }
-        for (int i = 0; i < 9; ++i) {
+        for (int i = 0; i < kPsiRows; ++i) {
           for (int a = 0; a < 6; ++a) {
             H(kS + i, kZMap[a]) += zb[3 + i].g(a);
             H(kZMap[a], kS + i) += zb[3 + i].g(a);
           }
         }
-        // Mass information definition.
-        const double cm = -lambda[fisherRow()] / p_.fisher_scale(0) * 2.0 * p_.fisher_model.c_mass;
+        // Mass information definition: accelerometer.
+        const double cm = -lambda[fisherRow()] / p_.fisher_scale(0) * 2.0 * p_.fisher_model.c_accel;
         for (int i = 0; i < 3; ++i) H(kU + i, kU + i) += cm;
       }
       if (k >= 1) {
+        const FisherModel& fm = p_.fisher_model;
+        const double nu = fm.nodeWeight(k);
+        // Mass information definition: velocity.
+        const double cv = -lambda[fisherRow()] / p_.fisher_scale(0) * 2.0 * nu * fm.c_vel;
+        for (int i = 0; i < 3; ++i) H(kW + i, kW + i) += cv;
         for (int q = 1; q < kNf; ++q) {
           int a, bb;
           fisherEntry(q, &a, &bb);
           const int ia = a - 1;
           const int ib = bb - 1;
-          const double coef = -lambda[fisherRow() + q] / p_.fisher_scale(q) * p_.fisher_model.c_omega;
-          for (int r = 0; r < 3; ++r) {
-            const int i1 = kS + 3 * r + ia;
-            const int i2 = kS + 3 * r + ib;
-            if (ia == ib) {
-              H(i1, i1) += 2.0 * coef;
-            } else {
-              H(i1, i2) += coef;
-              H(i2, i1) += coef;
+          for (int ch = 0; ch < 2; ++ch) {  // S_w, S_phi
+            const int s0 = ch == 0 ? kS : kP;
+            const double coef = -lambda[fisherRow() + q] / p_.fisher_scale(q) * nu * (ch == 0 ? fm.c_omega : fm.c_att);
+            for (int r = 0; r < 3; ++r) {
+              const int i1 = s0 + 3 * r + ia;
+              const int i2 = s0 + 3 * r + ib;
+              if (ia == ib) {
+                H(i1, i1) += 2.0 * coef;
+              } else {
+                H(i1, i2) += coef;
+                H(i2, i1) += coef;
+              }
             }
           }
         }
       }
     }
+    const BlockPattern& pat = blockPattern();
     for (int a = 0; a < kStage; ++a) {
       for (int c = 0; c <= a; ++c) {
-        if (a == c || (a >= 6 && c >= 6)) put(b + a, b + c, values ? H(a, c) : 0.0);
+        if (pat.nz[a][c]) put(b + a, b + c, values ? H(a, c) : 0.0);
       }
     }
   }
@@ -372,7 +445,7 @@ void PlannerNlp::variableBounds(double* lo, double* hi) const {
     const int b = blockIndex(k);
     if (k == 0) {
       for (int i = 0; i < 13; ++i) lo[b + i] = hi[b + i] = p_.x0(i);
-      for (int i = 0; i < 9; ++i) lo[b + kS + i] = hi[b + kS + i] = 0.0;
+      for (int i = 0; i < kNinfo; ++i) lo[b + kS + i] = hi[b + kS + i] = 0.0;
     } else {
       const size_t kn = static_cast<size_t>(k);
       for (int i = 0; i < 3; ++i) {
@@ -423,10 +496,11 @@ double PlannerNlp::maxViolation(const double* w) const {
 }
 
 void PlannerNlp::variableScaling(double* d) const {
-  // Sensitivities S = d omega / dI carry the information term's negative curvature (it rewards
+  // Sensitivities S_w, S_phi carry the information term's negative curvature (it rewards
   // |S|^2); scaling them up shrinks that curvature in Ipopt's scaled space, so the inertia
-  // correction needs a far smaller delta_w. Measured on the ISS cold starts: 1 -> ~100
-  // iterations, 10 -> ~70, 100 -> ~60, 1000 -> ~75 (unscaled: ~200).
+  // correction needs a far smaller delta_w. Measured on the ISS cold starts (S_w alone): 1 -> ~100
+  // iterations, 10 -> ~70, 100 -> ~60, 1000 -> ~75 (unscaled: ~200). The velocity information
+  // state w (m/s) is scaled like a velocity.
   constexpr double kSensitivityScale = 100.0;
   std::fill(d, d + n_, 1.0);
   for (int k = 0; k <= p_.N; ++k) {
@@ -437,7 +511,8 @@ void PlannerNlp::variableScaling(double* d) const {
       d[b + kU + i] = 1.0 / p_.force_max(i);
       d[b + kU + 3 + i] = 1.0 / p_.torque_max(i);
     }
-    for (int i = 0; i < 9; ++i) d[b + kS + i] = kSensitivityScale;
+    for (int i = 0; i < kPsiRows; ++i) d[b + kS + i] = kSensitivityScale;
+    for (int i = 0; i < 3; ++i) d[b + kW + i] = 1.0 / p_.velocity_scale(i);
   }
 }
 
@@ -452,7 +527,7 @@ bool PlannerNlp::get_scaling_parameters(Ipopt::Number& obj_scaling, bool& use_x_
   for (int k = 0; k < p_.N; ++k) {
     const int bn = blockIndex(k + 1);
     const int row = kRowsPerStage * k;
-    for (int i = 0; i < 22; ++i) g_scaling[row + i] = x_scaling[bn + i];
+    for (int i = 0; i < kRowsPerStage; ++i) g_scaling[row + i] = x_scaling[bn + i];
   }
   (void)n;
   return true;

@@ -59,9 +59,6 @@ LocalPlannerSettings LocalPlannerSettings::load(const std::string& file) {
   s.fisher_variant = inf.getEnum("variant", {"prior_aware", "plain"}) == "plain" ? FisherVariant::kPlain
                                                                                  : FisherVariant::kPriorAware;
   s.plain_regularisation = inf.getPositiveVector("plain_regularisation", 4);
-  s.accel_sigma = inf.getPositive("accel_sigma");
-  s.omega_sigma = inf.getPositive("omega_sigma");
-  s.measurement_rate_hz = inf.getPositive("measurement_rate_hz");
   const ConfigNode cw = inf["weighting"];
   s.weighting.mode = parseMode(cw.getEnum("mode", {"none", "covariance", "fixed"}));
   s.weighting.alpha = cw.getPositive("alpha");

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "rattle/local_planner/local_planner.h"
+#include "rattle/model/measurement.h"
 #include "rattle/model/scenario.h"
 
 namespace rattle {
@@ -38,6 +39,26 @@ inline ReferenceTrajectory issReference(const model::Scenario& sc, double speed 
   }
   ref.add(t, model::makeState(wp.back(), Vec3::Zero(), sc.goal.pose.world_q_body, Vec3::Zero()));
   return ref;
+}
+
+/// The estimator's measurement model for the scenario, as EstimatorSettings::applyScenario makes it
+/// with the default channels of config/estimator.yaml (odometry attitude and v_world, IMU rate and
+/// acceleration; the local planner does not depend on the estimator component, so it is built here).
+inline model::MeasurementModel issMeasurementModel(const model::Scenario& sc) {
+  model::MeasurementModel mm;
+  mm.origin = sc.file;
+  const model::SensorNoise& sn = sc.sensor_noise;
+  mm.rate_hz = sn.rate_hz;
+  mm.attitude_sigma = sn.attitude_sigma;
+  mm.velocity_sigma = sn.velocity_sigma;
+  mm.omega_sigma = sn.omega_sigma;
+  mm.accel_sigma = sn.accel_sigma;
+  if (sc.process_noise.model != model::ProcessNoise::Model::kNone) {
+    const double k = sc.process_noise.model == model::ProcessNoise::Model::kBounded ? 1.0 / 3.0 : 1.0;
+    mm.force_psd = k * sc.process_noise.force_sigma.cwiseAbs2() / sn.rate_hz;
+    mm.torque_psd = k * sc.process_noise.torque_sigma.cwiseAbs2() / sn.rate_hz;
+  }
+  return mm;
 }
 
 /// Request at time t0 starting on the reference, with the estimator's prior as the estimate.

@@ -3,9 +3,11 @@
 
 #include <gtest/gtest.h>
 
+#include "rattle/local_planner/dual.h"
 #include "rattle/local_planner/information.h"
 #include "rattle/local_planner/planner_nlp.h"
 #include "rattle/local_planner/stage_model.h"
+#include "rattle/model/config.h"
 #include "rattle/model/rigid_body.h"
 
 using namespace rattle;
@@ -32,6 +34,30 @@ struct Rng {
 
 const Theta kTheta = (Theta() << 9.58, 0.153, 0.143, 0.162).finished();
 
+// The estimator's measurement model on the ISS scenario (sensor noise, process noise held 16 ms).
+model::MeasurementModel issModel() {
+  model::MeasurementModel mm;
+  mm.origin = "test";
+  mm.rate_hz = 62.5;
+  mm.attitude_sigma = 1e-3;
+  mm.velocity_sigma = 2.2e-3;
+  mm.omega_sigma = 1e-3;
+  mm.accel_sigma = 2.2e-3;
+  mm.force_psd = Vec3::Constant(1e-8 / 62.5);
+  mm.torque_psd = Vec3::Constant(1e-10 / 62.5);
+  return mm;
+}
+
+// d (2 vec(qhat^* q)) / dq at q = qhat, w-first: maps quaternion sensitivities to the body-frame
+// attitude error.
+Eigen::Matrix<double, 3, 4> attitudeErrorOfQuat(const Eigen::Vector4d& q) {
+  Eigen::Matrix<double, 3, 4> E;
+  const Vec3 qv = q.tail<3>();
+  E.col(0) = -2.0 * qv;
+  E.rightCols<3>() = 2.0 * (q(0) * Mat3::Identity() - model::skew(qv));
+  return E;
+}
+
 NlpProblem smallProblem(Rng& rng, const Theta& gamma, FisherVariant variant) {
   NlpProblem p;
   p.N = 4;
@@ -46,7 +72,7 @@ NlpProblem smallProblem(Rng& rng, const Theta& gamma, FisherVariant variant) {
   s.fisher_variant = variant;
   const Mat4 P = (Theta() << 15.0, 0.005, 0.004, 0.006).finished().asDiagonal();
   p.information = InformationCost::make(s, P, gamma);
-  p.fisher_model = FisherModel::make(s, kTheta(0));
+  p.fisher_model = FisherModel::make(issModel(), kTheta, p.dt, p.N, 10.0);  // non-zero filter gains
   for (int q = 0; q < kNf; ++q) {
     int a, b;
     fisherEntry(q, &a, &b);
@@ -69,7 +95,9 @@ Eigen::VectorXd randomPoint(const PlannerNlp& nlp, Rng& rng) {
   for (int k = 0; k <= N; ++k) {
     const int b = nlp.blockIndex(k);
     w.segment<13>(b) = rng.state();
-    for (int i = 0; i < 9; ++i) w(b + PlannerNlp::kS + i) = rng.uniform(-2.0, 2.0);
+    // Sensitivities of plan size (the Fisher totals, ~1e6-1e7 SI, stay where central differences are accurate).
+    for (int i = 0; i < 18; ++i) w(b + PlannerNlp::kS + i) = rng.uniform(-0.3, 0.3);
+    w.segment<3>(b + PlannerNlp::kW) = rng.vec3(0.05);
     w.segment<6>(b + PlannerNlp::kU) = rng.input();
   }
   // Fisher entries: a positive definite scaled matrix.
@@ -108,27 +136,60 @@ TEST(StageModel, RigidStepEqualsModelRk4) {
 }
 
 TEST(StageModel, SensitivityRecursionEqualsRk4StepJacobians) {
-  // S_{k+1} = A_k S_k + G_k with rk4Step's exact Jacobians, full 13x4, against the 3x3 omega/inertia
-  // recursion of the planner; the omega rows do not depend on the mass.
+  // S_{k+1} = A_k S_k + G_k with rk4Step's exact Jacobians, full 13x4, against the planner's
+  // attitude information recursion with zero filter gains: its S_w is the 3x3 omega/inertia
+  // block (the omega rows do not depend on the mass) and its S_phi the body-frame attitude error
+  // of the quaternion/inertia block.
   Rng rng(2);
   const double I[3] = {kTheta(1), kTheta(2), kTheta(3)};
+  const double no_gain[12] = {0.0};
   State x = rng.state();
   Eigen::Matrix<double, 13, 4> S_full = Eigen::Matrix<double, 13, 4>::Zero();
-  double z[12] = {x(10), x(11), x(12), 0, 0, 0, 0, 0, 0, 0, 0, 0};
+  double z[kNz] = {x(10), x(11), x(12)};
   for (int k = 0; k < 20; ++k) {
     const Input u = rng.input();
     model::StateJac A;
     model::ThetaJac G;
     const State xn = model::rk4Step(x, u, kTheta, 0.3, Vec3::Zero(), &A, nullptr, &G);
     S_full = A * S_full + G;
-    double out[12];
-    rk4Sensitivity(z, u.data() + 3, I, 0.3, out);
-    for (int i = 0; i < 12; ++i) z[i] = out[i];
+    double out[kNz];
+    rk4AttitudeInformation(z, u.data() + 3, I, no_gain, 0.3, out);
+    for (int i = 0; i < kNz; ++i) z[i] = out[i];
     x = xn;
+    const Eigen::Matrix<double, 3, 3> Sphi = attitudeErrorOfQuat(x.segment<4>(6)) * S_full.block<4, 3>(6, 1);
     for (int r = 0; r < 3; ++r) {
       EXPECT_NEAR(z[r], x(10 + r), 1e-13);
       EXPECT_NEAR(S_full(10 + r, 0), 0.0, 1e-13);
-      for (int c = 0; c < 3; ++c) EXPECT_NEAR(z[3 + 3 * r + c], S_full(10 + r, 1 + c), 1e-9 * (1 + std::abs(S_full(10 + r, 1 + c))));
+      for (int c = 0; c < 3; ++c) {
+        EXPECT_NEAR(z[3 + 3 * r + c], S_full(10 + r, 1 + c), 1e-9 * (1 + std::abs(S_full(10 + r, 1 + c))));
+        // RK4 of the error-state ODE against the error of RK4's quaternion: equal to O(dt^5).
+        EXPECT_NEAR(z[12 + 3 * r + c], Sphi(r, c), 2e-4 * (1 + Sphi.cwiseAbs().maxCoeff())) << "step " << k;
+      }
+    }
+  }
+}
+
+TEST(StageModel, AttitudeInformationReverseModeEqualsJacobianTranspose) {
+  Rng rng(5);
+  const double I[3] = {kTheta(1), kTheta(2), kTheta(3)};
+  const auto gains = issModel().motionFilterGains(kTheta, 5.0, 0.3, 1);
+  for (int t = 0; t < 20; ++t) {
+    using D = Dual<kNz + 3, false>;
+    D z[kNz], tau[3], out[kNz];
+    double zv[kNz], tv[3], lambda[kNz];
+    const Vec3 w = rng.vec3(0.2), tq = rng.vec3(0.015);
+    for (int i = 0; i < kNz; ++i) zv[i] = i < 3 ? w(i) : rng.uniform(-2.0, 2.0);
+    for (int i = 0; i < 3; ++i) tv[i] = tq(i);
+    for (int i = 0; i < kNz; ++i) lambda[i] = rng.uniform(-1.0, 1.0);
+    for (int i = 0; i < kNz; ++i) z[i] = D::variable(zv[i], i);
+    for (int i = 0; i < 3; ++i) tau[i] = D::variable(tv[i], kNz + i);
+    rk4AttitudeInformation(z, tau, I, gains[0].attitude.data(), 0.3, out);
+    double zb[kNz], tb[3];
+    rk4AttitudeInformationVjp(zv, tv, I, gains[0].attitude.data(), 0.3, lambda, zb, tb);
+    for (int j = 0; j < kNz + 3; ++j) {
+      double ref = 0.0;
+      for (int i = 0; i < kNz; ++i) ref += lambda[i] * out[i].g(j);
+      EXPECT_NEAR(j < kNz ? zb[j] : tb[j - kNz], ref, 1e-12 * (1.0 + std::abs(ref))) << "variable " << j;
     }
   }
 }
@@ -182,17 +243,81 @@ TEST_P(InformationCostTest, GradientAndHessianMatchFiniteDifferences) {
 INSTANTIATE_TEST_SUITE_P(Variants, InformationCostTest,
                          ::testing::Values(FisherVariant::kPriorAware, FisherVariant::kPlain));
 
-TEST(PlanFisher, MassInformationFromForcesAndInertiaFromRates) {
-  LocalPlannerSettings s;
-  const FisherModel fm = FisherModel::make(s, kTheta(0));
-  std::vector<State> x(11, model::makeState(Vec3::Zero(), Vec3::Zero(), Eigen::Quaterniond::Identity(), Vec3::Zero()));
-  std::vector<Input> u(10, Input::Zero());
-  EXPECT_TRUE(planFisher(x, u, kTheta, 0.3, fm).isZero(0.0));
+TEST(PlanFisher, MassInformationFromAccelerationAndVelocity) {
+  const model::MeasurementModel mm = issModel();
+  const double dt = 0.3, m = kTheta(0);
+  const int N = 10;
+  FisherModel fm = FisherModel::make(mm, kTheta, dt, N, 20.0);
+  std::vector<State> x(N + 1, model::makeState(Vec3::Zero(), Vec3::Zero(), Eigen::Quaterniond::Identity(), Vec3::Zero()));
+  std::vector<Input> u(N, Input::Zero());
+  EXPECT_TRUE(planFisher(x, u, kTheta, dt, fm).isZero(0.0));
+  // A constant body force 0.1 N on x from rest: v_k = k dt F / m.
   for (auto& uk : u) uk(0) = 0.1;
-  const Mat4 F = planFisher(x, u, kTheta, 0.3, fm);
-  // n_s / (m^4 sigma_a^2) sum |F|^2, hand formula.
-  EXPECT_NEAR(F(0, 0), 10 * 0.01 * 0.3 * 62.5 / (std::pow(kTheta(0), 4) * s.accel_sigma * s.accel_sigma), 1e-9);
-  EXPECT_TRUE((F.bottomRightCorner<3, 3>().isZero(0.0)));
+  for (int k = 0; k <= N; ++k) x[k] = model::rk4Step(x[0], Input(u[0]), kTheta, k * dt);
+  const double ns = dt * mm.rate_hz;
+  const double accel = N * 0.01 * ns / (std::pow(m, 4) * mm.accel_sigma * mm.accel_sigma);
+  // Without filter gains w_k = v_k - v_0: hand formula with the trapezoid weights.
+  FisherModel plain = fm;
+  for (int k = 0; k < N; ++k) {
+    plain.gain[k].fill(0.0);
+    plain.vel_decay[k] = 1.0;
+    plain.vel_gain[k] = 1.0;
+  }
+  double vel = 0.0;
+  for (int k = 1; k <= N; ++k) vel += (k < N ? 1.0 : 0.5) * std::pow(k * dt * 0.1 / m, 2);
+  vel *= ns / (m * m * mm.velocity_sigma * mm.velocity_sigma);
+  const Mat4 F0 = planFisher(x, u, kTheta, dt, plain);
+  EXPECT_NEAR(F0(0, 0), accel + vel, 1e-9 * (accel + vel));
+  EXPECT_TRUE((F0.bottomRightCorner<3, 3>().isZero(0.0)));
+  // The filter absorbs part of the velocity change (gain about 1 / (20 s + t)): less, but more
+  // than the accelerometer alone.
+  const double F = planFisher(x, u, kTheta, dt, fm)(0, 0);
+  EXPECT_LT(F, F0(0, 0));
+  EXPECT_GT(F, accel + 0.7 * vel);
+  EXPECT_GT(fm.vel_decay[0], std::exp(-dt / 20.0) - 0.01);
+  EXPECT_LT(fm.vel_decay[0], std::exp(-dt / 25.0));
+}
+
+TEST(PlanFisher, InertiaInformationFromRateAndAttitude) {
+  const model::MeasurementModel mm = issModel();
+  const double dt = 0.3;
+  const int N = 20;
+  const FisherModel fm = FisherModel::make(mm, kTheta, dt, N, 20.0);
+  std::vector<State> x(N + 1);
+  std::vector<Input> u(N, Input::Zero());
+  x[0] = model::makeState(Vec3::Zero(), Vec3::Zero(), Eigen::Quaterniond::Identity(), Vec3::Zero());
+  for (int k = 0; k < N; ++k) {
+    u[k](5) = k < N / 2 ? 0.01 : -0.01;  // spin up and down about z
+    x[k + 1] = model::rk4Step(x[k], u[k], kTheta, dt);
+  }
+  const Mat4 F = planFisher(x, u, kTheta, dt, fm);
+  EXPECT_GT(F(3, 3), 0.0);
+  EXPECT_NEAR(F(1, 1), 0.0, 1e-12 * F(3, 3));  // rotation about z only: no information on Ixx, Iyy
+  EXPECT_NEAR(F(0, 0), 0.0, 0.0);
+  // Rate-only model (no attitude channel): the attitude adds information.
+  model::MeasurementModel rate_only = mm;
+  rate_only.use_attitude = false;
+  const Mat4 Fw = planFisher(x, u, kTheta, dt, FisherModel::make(rate_only, kTheta, dt, N, 20.0));
+  EXPECT_GT(F(3, 3), 1.5 * Fw(3, 3));
+  // Plain sensitivity sum (gains zero): the filtered information is below it.
+  FisherModel plain = fm;
+  for (auto& g : plain.gain) g.fill(0.0);
+  EXPECT_LT(F(3, 3), planFisher(x, u, kTheta, dt, plain)(3, 3));
+}
+
+TEST(MeasurementModel, MissingOrBadValuesNameTheField) {
+  model::MeasurementModel none;
+  none.origin = "estimator.yaml";
+  try {
+    none.validate();
+    FAIL() << "no error for an unset model";
+  } catch (const model::ConfigError& e) {
+    EXPECT_EQ(e.file(), "estimator.yaml");
+    EXPECT_EQ(e.field(), "measurement_noise.rate_hz");
+  }
+  model::MeasurementModel bad = issModel();
+  bad.omega_sigma = -1.0;
+  EXPECT_THROW(bad.validate(), model::ConfigError);
 }
 
 class NlpDerivativeTest : public ::testing::TestWithParam<unsigned> {};

@@ -11,6 +11,7 @@
 
 #include "iss_segment.h"
 #include "rattle/local_planner/covar_weight.h"
+#include "rattle/model/config.h"
 #include "rattle/model/rigid_body.h"
 
 using namespace rattle;
@@ -41,7 +42,7 @@ class IssPlannerTest : public ::testing::Test {
 }  // namespace
 
 TEST_F(IssPlannerTest, InformationWeightingRaisesEveryParameterWithinInputBounds) {
-  LocalPlanner planner(settings);
+  LocalPlanner planner(settings, iss::issMeasurementModel(scenario));
   PlanRequest req = iss::issRequest(scenario, reference, 0.0);
   req.override_gamma = true;
   req.gamma.setZero();
@@ -57,8 +58,10 @@ TEST_F(IssPlannerTest, InformationWeightingRaisesEveryParameterWithinInputBounds
     EXPECT_GT(informed.fisher_diag(i), plain.fisher_diag(i)) << "parameter " << i;
     EXPECT_LT(informed.predicted_variance(i), plain.predicted_variance(i)) << "parameter " << i;
   }
-  // Mass information at least doubles; inertia information grows by orders of magnitude.
-  EXPECT_GT(informed.fisher_diag(0), 2.0 * plain.fisher_diag(0));
+  // Mass information grows by a good part: the tracking plan itself already carries most of it
+  // (its velocity change along the reference, seen by the odometry velocity; about 1.5x here);
+  // inertia information grows by orders of magnitude.
+  EXPECT_GT(informed.fisher_diag(0), 1.3 * plain.fisher_diag(0));
   for (int i = 1; i < 4; ++i) EXPECT_GT(informed.fisher_diag(i), 100.0 * plain.fisher_diag(i));
   expectWithinInputBounds(plain);
   expectWithinInputBounds(informed);
@@ -66,7 +69,7 @@ TEST_F(IssPlannerTest, InformationWeightingRaisesEveryParameterWithinInputBounds
 }
 
 TEST_F(IssPlannerTest, WeightingSwitchesOffWhenEveryVarianceIsAtItsFloor) {
-  LocalPlanner planner(settings);
+  LocalPlanner planner(settings, iss::issMeasurementModel(scenario));
   PlanRequest req = iss::issRequest(scenario, reference, 0.0);
   req.covariance = settings.weighting.variance_floor.asDiagonal();
   EXPECT_EQ(planner.gammaFor(req), Theta::Zero());
@@ -87,7 +90,7 @@ TEST_F(IssPlannerTest, WeightingSwitchesOffWhenEveryVarianceIsAtItsFloor) {
 }
 
 TEST_F(IssPlannerTest, PlansKeepClearanceBetweenNodesAndEndNearTheSegmentGoal) {
-  LocalPlanner planner(settings);
+  LocalPlanner planner(settings, iss::issMeasurementModel(scenario));
   for (double t0 : {12.0, 24.0, 33.0}) {
     planner.resetWarmStart();
     const PlanRequest req = iss::issRequest(scenario, reference, t0);
@@ -117,7 +120,7 @@ TEST_F(IssPlannerTest, PlansKeepClearanceBetweenNodesAndEndNearTheSegmentGoal) {
 }
 
 TEST_F(IssPlannerTest, WarmStartFromTheShiftedSolutionConvergesInFewerIterations) {
-  LocalPlanner planner(settings);
+  LocalPlanner planner(settings, iss::issMeasurementModel(scenario));
   PlanRequest req = iss::issRequest(scenario, reference, 30.0);
   const LocalPlan cold = planner.plan(req);
   ASSERT_TRUE(hasPlan(cold.status));
@@ -133,7 +136,7 @@ TEST_F(IssPlannerTest, WarmStartFromTheShiftedSolutionConvergesInFewerIterations
 
 TEST_F(IssPlannerTest, ExhaustedBudgetIsAStatusNotAnException) {
   settings.wall_time_budget_s = 1e-6;
-  LocalPlanner planner(settings);
+  LocalPlanner planner(settings, iss::issMeasurementModel(scenario));
   const LocalPlan p = planner.plan(iss::issRequest(scenario, reference, 0.0));
   EXPECT_TRUE(p.status == PlanStatus::kTimeoutFeasible || p.status == PlanStatus::kTimeoutNoFeasible)
       << toString(p.status);
@@ -150,7 +153,7 @@ TEST_F(IssPlannerTest, CancelFromAnotherThreadStopsTheSolve) {
   settings.tolerance = 1e-30;
   settings.constraint_tolerance = 1e-30;
   settings.max_iterations = 100000;
-  LocalPlanner planner(settings);
+  LocalPlanner planner(settings, iss::issMeasurementModel(scenario));
   LocalPlan p;
   std::thread solver([&] { p = planner.plan(iss::issRequest(scenario, reference, 0.0)); });
   // Whether the cancel arrives before or during the solve, the solve stops (the request persists).
@@ -166,7 +169,7 @@ TEST_F(IssPlannerTest, CancelFromAnotherThreadStopsTheSolve) {
   settings.tolerance = 1e-6;
   settings.constraint_tolerance = 1e-6;
   settings.max_iterations = 400;
-  LocalPlanner fresh(settings);
+  LocalPlanner fresh(settings, iss::issMeasurementModel(scenario));
   fresh.cancel();
   const LocalPlan stopped = fresh.plan(iss::issRequest(scenario, reference, 0.0));
   EXPECT_TRUE(stopped.status == PlanStatus::kTimeoutFeasible || stopped.status == PlanStatus::kTimeoutNoFeasible)
@@ -245,7 +248,7 @@ TEST(StartAwareClearance, FullClearanceWhenClearRisingFromTheStartWhenInsideOrAp
 // problem is infeasible; the start-state-aware clearance must give a feasible plan that keeps
 // clear of the wall and returns to the full margin.
 TEST_F(IssPlannerTest, PlansFromAStartInsideTheObstacleMarginOrHeadingIntoIt) {
-  LocalPlanner planner(settings);
+  LocalPlanner planner(settings, iss::issMeasurementModel(scenario));
   const PlanRequest base = iss::issRequest(scenario, reference, 19.0);
   const Vec3 r_ref = base.x0.segment<3>(model::kPos);
   const Vec3 towards_wall(0.0, 0.3, 0.0);  // +y: wall_1's near face is at y = -8.55
@@ -285,7 +288,7 @@ TEST_F(IssPlannerTest, PlansFromAStartInsideTheObstacleMarginOrHeadingIntoIt) {
 // (0.04^2 / (2 * 0.15 N / 15 kg) = 8 cm > 2 cm) must still give a plan that comes back inside
 // by the end of the horizon.
 TEST_F(IssPlannerTest, PlansFromAStartLeavingTheBoundsFasterThanItCanBrake) {
-  LocalPlanner planner(settings);
+  LocalPlanner planner(settings, iss::issMeasurementModel(scenario));
   PlanRequest req = iss::issRequest(scenario, reference, 0.0);
   req.x0(model::kPos + 1) = scenario.world.bounds.min(1) + 0.02;
   req.x0(model::kVel + 1) = -0.04;
@@ -304,7 +307,7 @@ TEST_F(IssPlannerTest, PlansFromAStartLeavingTheBoundsFasterThanItCanBrake) {
 }
 
 TEST_F(IssPlannerTest, WarmSolveStoppedAtTheFirstIterationDoesNotBreakLaterWarmPlans) {
-  LocalPlanner planner(settings);
+  LocalPlanner planner(settings, iss::issMeasurementModel(scenario));
   PlanRequest req = iss::issRequest(scenario, reference, 0.0);
   const LocalPlan cold = planner.plan(req);
   ASSERT_EQ(cold.status, PlanStatus::kSolved) << toString(cold.status);
@@ -328,8 +331,17 @@ TEST_F(IssPlannerTest, WarmSolveStoppedAtTheFirstIterationDoesNotBreakLaterWarmP
   }
 }
 
+TEST_F(IssPlannerTest, APlannerWithoutAMeasurementModelIsRejected) {
+  try {
+    LocalPlanner planner(settings, model::MeasurementModel());
+    FAIL() << "constructed without a measurement model";
+  } catch (const model::ConfigError& e) {
+    EXPECT_EQ(e.field(), "measurement_noise.rate_hz");
+  }
+}
+
 TEST_F(IssPlannerTest, RejectsInvalidRequests) {
-  LocalPlanner planner(settings);
+  LocalPlanner planner(settings, iss::issMeasurementModel(scenario));
   PlanRequest req = iss::issRequest(scenario, reference, 0.0);
   EXPECT_EQ(planner.validate(req), "");
 

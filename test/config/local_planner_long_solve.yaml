@@ -25,9 +25,6 @@ obstacles:
 information:
   variant: prior_aware        # prior_aware: Gamma' diag((P^-1 + F)^-1) | plain: Gamma' diag((F + reg)^-1)
   plain_regularisation: [0.01, 10.0, 10.0, 10.0]   # plain variant only: [1/kg^2, 1/(kg m^2)^2 x3]
-  accel_sigma: 2.236e-3       # m/s^2, the estimator's accelerometer noise (variance 5e-6)
-  omega_sigma: 1.581e-2       # rad/s, the estimator's gyro noise (variance 2.5e-4)
-  measurement_rate_hz: 62.5   # samples per second used by the estimator
   weighting:                  # CovarWeight (paper, Fig. "algo"); flight values
     mode: covariance          # none | covariance | fixed
     alpha: 2.2

@@ -4,6 +4,7 @@
 /// Every field has a unit; a bad value throws model::ConfigError naming the file and the field.
 #include <string>
 
+#include "rattle/model/measurement.h"
 #include "rattle/model/scenario.h"
 #include "rattle/model/types.h"
 
@@ -26,6 +27,7 @@ struct EstimatorSettings {
   double velocity_sigma{2.2e-3};  ///< m/s, v_world (odometry)
   double omega_sigma{1e-3};     ///< rad/s, omega_body (IMU and/or odometry)
   double accel_sigma{2.2e-3};   ///< m/s^2, linear acceleration in body axes (IMU)
+  double measurement_rate_hz{62.5};  ///< Hz, samples per second of odometry and IMU (each)
 
   // Which measurement channels are used. The odometry and IMU angular rates of the simulator are
   // the same sample, so by default only the IMU one is used (using both would count it twice).
@@ -62,6 +64,11 @@ struct EstimatorSettings {
   /// R, and the simulator's process wrench (held for one sensor period) becomes the PSD
   /// sigma^2 / rate.
   void applyScenario(const model::Scenario& scenario);
+
+  /// The measurement model this filter uses (channels, noise, rate, process noise), for the
+  /// planners that predict what the filter will learn. `origin` names the settings file.
+  model::MeasurementModel measurementModel() const;
+  std::string origin{"<estimator settings>"};  ///< file the settings came from (set by load)
 
   /// One-line summary for the log.
   std::string summary() const;

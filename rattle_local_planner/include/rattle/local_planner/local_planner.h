@@ -12,6 +12,7 @@
 /// Solved with Ipopt with exact sparse first and second derivatives. Not thread-safe; one instance
 /// per planning thread. Allocation happens per solve (problem set-up), not per Ipopt iteration.
 #include <atomic>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -51,6 +52,10 @@ struct PlanRequest {
   model::World world;                     ///< bounds, obstacles, robot radius
   bool override_gamma{false};             ///< use `gamma` instead of CovarWeight (comparison runs)
   Theta gamma{Theta::Zero()};
+  /// How long the estimator has tracked the motion before t0 (s; since its motion initialisation,
+  /// e.g. the first odometry sample): sets the start of the motion filter's covariance recursion
+  /// in the Fisher information (information.h). +inf: the filter is in steady state.
+  double motion_tracked_s{std::numeric_limits<double>::infinity()};
 };
 
 struct LocalPlan {
@@ -61,7 +66,7 @@ struct LocalPlan {
   std::vector<State> x;   ///< N+1 states
   std::vector<Input> u;   ///< N inputs, u_k held on [t_k, t_k+1)
   Theta gamma{Theta::Zero()};        ///< Gamma used
-  Theta fisher_diag{Theta::Zero()};  ///< diag(F) of the plan
+  Theta fisher_diag{Theta::Zero()};  ///< diag(F) of the plan (the estimator's measurement model)
   Theta predicted_variance{Theta::Zero()};  ///< diag((P^-1 + F)^-1)
   double objective{0.0};
   double solve_time_s{0.0};  ///< wall clock of the solve
@@ -108,8 +113,11 @@ class PlannerNlp;
 
 class LocalPlanner {
  public:
-  /// Throws std::invalid_argument if the settings are inconsistent.
-  explicit LocalPlanner(const LocalPlannerSettings& settings);
+  /// `measurement` is the estimator's measurement model (EstimatorSettings::measurementModel()):
+  /// the plan's Fisher information and predicted variances use its channels and noise. Throws
+  /// std::invalid_argument if the settings are inconsistent and model::ConfigError (naming the
+  /// model's origin file and field) if the measurement model is not set or invalid.
+  LocalPlanner(const LocalPlannerSettings& settings, const model::MeasurementModel& measurement);
   ~LocalPlanner();
   LocalPlanner(const LocalPlanner&) = delete;
   LocalPlanner& operator=(const LocalPlanner&) = delete;
@@ -126,6 +134,7 @@ class LocalPlanner {
   void cancel() { cancel_.store(true); }
   void resetCancel() { cancel_.store(false); }
   const LocalPlannerSettings& settings() const { return settings_; }
+  const model::MeasurementModel& measurementModel() const { return measurement_; }
   /// Gamma that plan() would use for this request.
   Theta gammaFor(const PlanRequest& req) const;
   /// Validation of a request ("" when valid).
@@ -134,6 +143,7 @@ class LocalPlanner {
  private:
   struct WarmStart;
   LocalPlannerSettings settings_;
+  model::MeasurementModel measurement_;
   std::unique_ptr<WarmStart> warm_;
   struct Solver;
   std::unique_ptr<Solver> solver_;

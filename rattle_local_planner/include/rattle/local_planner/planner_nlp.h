@@ -3,16 +3,18 @@
 /// The planner's nonlinear program in Ipopt's TNLP form (used by LocalPlanner; public so that the
 /// derivative tests can evaluate it directly).
 ///
-/// Variables: per stage k = 0..N a block [x_k (13), S_k (9), u_k (6)] (x_0, S_0 = 0 and u_N are
-/// fixed through equal bounds); then the 7 scaled Fisher entries f of the whole plan (F_p = s_p f_p);
-/// then one separating direction n_kj (3) per stage k = 1..N and obstacle j.
-/// Constraints: per stage k < N the dynamics x_{k+1} - rk4Step(x_k, u_k) = 0 (13) and the
-/// sensitivity recursion S_{k+1} - Psi(omega_k, tau_k, S_k) = 0 (9); then the Fisher definition
-/// f - sum_k dF_k(u_k, S_{k+1}) / s = 0 (7 rows, one dense border); per (k, j) the separation
+/// Variables: per stage k = 0..N a block [x_k (13), S_w,k (9), S_phi,k (9), w_k (3), u_k (6)]
+/// (information states of information.h; x_0, the information states at k = 0 (zero) and u_N are
+/// fixed through equal bounds); then the 7 scaled Fisher entries f of the whole plan
+/// (F_p = s_p f_p); then one separating direction n_kj (3) per stage k = 1..N and obstacle j.
+/// Constraints: per stage k < N the dynamics x_{k+1} - rk4Step(x_k, u_k) = 0 (13), the attitude
+/// information recursion (S_w, S_phi)_{k+1} - Psi_k(omega_k, tau_k, S_w,k, S_phi,k) = 0 (18) and
+/// the velocity one w_{k+1} - a_k w_k - b_k (v_{k+1} - v_k) = 0 (3); then the Fisher definition
+/// f - sum_k dF_k / s = 0 (7 rows, one dense border); per (k, j) the separation
 /// n^T (r_k - c) - sqrt(n^T Q n + eps^2) >= rho and |n|^2 <= 1.
 /// The Fisher total is one border of 7 variables and 7 rows rather than 7 running sums carried in
-/// every stage: the stage coupling (what the sparse factorisation has to eliminate per stage) is
-/// then 22 states instead of 29, which measured about halves the factorisation time.
+/// every stage, which keeps the stage coupling (what the sparse factorisation has to eliminate per
+/// stage) at the states themselves.
 #include <atomic>
 #include <chrono>
 #include <vector>
@@ -63,10 +65,12 @@ struct NlpProblem {
 
 class PlannerNlp : public Ipopt::TNLP {
  public:
-  static constexpr int kBlock = 28;
-  static constexpr int kS = 13;  ///< offset of S in a block
-  static constexpr int kU = 22;  ///< offset of u in a block
-  static constexpr int kRowsPerStage = 22;
+  static constexpr int kBlock = 40;
+  static constexpr int kS = 13;  ///< offset of S_w (the information states start here, kNinfo of them)
+  static constexpr int kP = 22;  ///< offset of S_phi in a block
+  static constexpr int kW = 31;  ///< offset of w (velocity information state) in a block
+  static constexpr int kU = 34;  ///< offset of u in a block
+  static constexpr int kRowsPerStage = 34;
 
   explicit PlannerNlp(const NlpProblem& p);
   /// True when `p` has the layout of the current problem (same N and number of obstacles), so

@@ -58,9 +58,6 @@ struct LocalPlannerSettings {
   // Information
   FisherVariant fisher_variant{FisherVariant::kPriorAware};
   Theta plain_regularisation{(Theta() << 0.01, 10.0, 10.0, 10.0).finished()};  ///< SI^-2, plain variant only
-  double accel_sigma{2.236e-3};       ///< m/s^2, accelerometer noise of the estimator (variance 5e-6)
-  double omega_sigma{1.581e-2};       ///< rad/s, gyro noise of the estimator (variance 2.5e-4)
-  double measurement_rate_hz{62.5};   ///< samples per second the estimator processes
   CovarWeightSettings weighting;
 
   // Solver

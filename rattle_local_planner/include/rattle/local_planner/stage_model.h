@@ -9,13 +9,15 @@
 /// ((i, j, k) cyclic), which is the model's rigid_body.h dynamics; rk4Rigid is one RK4 step of it
 /// and equals model::rk4Step.
 ///
-/// Sensitivities S = d omega / d [Ixx, Iyy, Izz] (3x3, row-major, S(r, c) = S[3 r + c]). Euler's
-/// equations depend on omega, tau and I only, so the omega block of rk4Step is the RK4 step of the
-/// omega subsystem alone, and the exact derivative of that step with respect to I is the RK4 step of
-/// the variational system
-/// \f[ \dot S = \frac{\partial \dot\omega}{\partial \omega} S + \frac{\partial \dot\omega}{\partial I} \f]
-/// taken together with omega (RK4 commutes with differentiation). rk4Sensitivity implements it:
-/// S_{k+1} = A_k S_k + G_k with A_k, G_k the omega/inertia blocks of rk4Step's Jacobians.
+/// Sensitivities to I = [Ixx, Iyy, Izz] (3x3, row-major, S(r, c) = S[3 r + c]). Euler's equations
+/// depend on omega, tau and I only, so the omega block of rk4Step is the RK4 step of the omega
+/// subsystem alone, and the exact derivative of that step with respect to I is the RK4 step of the
+/// variational system
+/// \f[ \dot S_\omega = \frac{\partial \dot\omega}{\partial \omega} S_\omega + \frac{\partial \dot\omega}{\partial I},
+///     \qquad \dot S_\phi = S_\omega - [\omega]_\times S_\phi \f]
+/// (S_phi: body-frame attitude error) taken together with omega (RK4 commutes with
+/// differentiation). rk4AttitudeInformation implements it with the filter-gain terms of
+/// information.h added (zero gains: the plain sensitivities).
 namespace rattle {
 namespace local_planner {
 
@@ -159,11 +161,21 @@ void rk4RigidVjp(const T* x, const T* u, double inv_mass, const double* inertia,
   for (int i = 0; i < 13; ++i) xbar[i] += yb[i];
 }
 
-/// Rates of the omega subsystem and of its inertia sensitivities; z = [omega(3), S(9)].
+/// Rates of the omega subsystem and of the filtered inertia sensitivities of the attitude channels;
+/// z = [omega (3), S_w (9), S_phi (9)] (S(r, c) = S[3 r + c], row r = body axis, column c = I_c).
+/// With gains K (per body axis i, gain[4 i .. 4 i + 3] = K_pp, K_pw, K_wp, K_ww, 1/s) of the
+/// theta-known motion filter (information.h):
+/// \f[ \dot S_\omega = \frac{\partial\dot\omega}{\partial\omega} S_\omega + \frac{\partial\dot\omega}{\partial I}
+///       - K_{\omega\phi} S_\phi - K_{\omega\omega} S_\omega,\qquad
+///     \dot S_\phi = S_\omega - [\omega]_\times S_\phi - K_{\phi\phi} S_\phi - K_{\phi\omega} S_\omega \f]
+/// (gains act per body axis, i.e. per row). With K = 0 these are the plain sensitivities
+/// d omega / dI and d phi / dI of the body-frame attitude error (q = qhat Exp(phi)).
+constexpr int kNz = 21;
 template <typename T>
-void omegaSensitivityRates(const T* z, const T* tau, const double* inertia, T* zd) {
+void attitudeInformationRates(const T* z, const T* tau, const double* inertia, const double* gain, T* zd) {
   const T* w = z;
   const T* S = z + 3;
+  const T* P = z + 12;
   T wdot[3];
   T A[3][3];
   T G[3][3];
@@ -181,37 +193,50 @@ void omegaSensitivityRates(const T* z, const T* tau, const double* inertia, T* z
     G[i][k] = wjk * (-inv);
   }
   for (int i = 0; i < 3; ++i) {
+    const int j = (i + 1) % 3;
+    const int k = (i + 2) % 3;
+    const double kpp = gain[4 * i], kpw = gain[4 * i + 1], kwp = gain[4 * i + 2], kww = gain[4 * i + 3];
     zd[i] = wdot[i];
     for (int c = 0; c < 3; ++c) {
       T acc = G[i][c];
       for (int l = 0; l < 3; ++l) {
         if (l != i) acc += A[i][l] * S[3 * l + c];
       }
-      zd[3 + 3 * i + c] = acc;
+      zd[3 + 3 * i + c] = acc - kwp * P[3 * i + c] - kww * S[3 * i + c];
+      // -(omega x s)_i = -w_j s_k + w_k s_j
+      zd[12 + 3 * i + c] = (1.0 - kpw) * S[3 * i + c] - w[j] * P[3 * k + c] + w[k] * P[3 * j + c] - kpp * P[3 * i + c];
     }
   }
 }
 
-/// Vector-Jacobian product of omegaSensitivityRates: zbar += mu^T dzd/dz, taubar += mu^T dzd/dtau
+/// Vector-Jacobian product of attitudeInformationRates: zbar += mu^T dzd/dz, taubar += mu^T dzd/dtau
 /// (reverse mode, written by hand from the rates above).
 template <typename T>
-void omegaSensitivityRatesVjp(const T* z, const T* tau, const double* inertia, const T* mu, T* zbar, T* taubar) {
+void attitudeInformationRatesVjp(const T* z, const T* tau, const double* inertia, const double* gain, const T* mu,
+                                 T* zbar, T* taubar) {
   (void)tau;
   const T* w = z;
   const T* S = z + 3;
+  const T* P = z + 12;
   const T* mS = mu + 3;
+  const T* mP = mu + 12;
   T* wbar = zbar;
   T* Sbar = zbar + 3;
+  T* Pbar = zbar + 12;
   for (int i = 0; i < 3; ++i) {
     const int j = (i + 1) % 3;
     const int k = (i + 2) % 3;
     const double inv = 1.0 / inertia[i];
     const double ci = -(inertia[k] - inertia[j]) * inv;
-    // S rows: zd_S(i, c) = G(i, c) + A(i, j) S(j, c) + A(i, k) S(k, c), A(i, j) = w_k ci, A(i, k) = w_j ci.
+    const double kpp = gain[4 * i], kpw = gain[4 * i + 1], kwp = gain[4 * i + 2], kww = gain[4 * i + 3];
+    // S_w rows: G(i, c) + A(i, j) S(j, c) + A(i, k) S(k, c) - K_wp P(i, c) - K_ww S(i, c),
+    // A(i, j) = w_k ci, A(i, k) = w_j ci.
     T sj = T(0.0), sk = T(0.0);
     for (int c = 0; c < 3; ++c) {
       Sbar[3 * j + c] += mS[3 * i + c] * (w[k] * ci);
       Sbar[3 * k + c] += mS[3 * i + c] * (w[j] * ci);
+      Sbar[3 * i + c] += mS[3 * i + c] * (-kww);
+      Pbar[3 * i + c] += mS[3 * i + c] * (-kwp);
       sj += mS[3 * i + c] * S[3 * j + c];
       sk += mS[3 * i + c] * S[3 * k + c];
     }
@@ -223,25 +248,38 @@ void omegaSensitivityRatesVjp(const T* z, const T* tau, const double* inertia, c
     taubar[i] += wdotbar * inv;
     wbar[j] += wjkbar * w[k];
     wbar[k] += wjkbar * w[j];
+    // S_phi rows: (1 - K_pw) S(i, c) - w_j P(k, c) + w_k P(j, c) - K_pp P(i, c).
+    T pk = T(0.0), pj = T(0.0);
+    for (int c = 0; c < 3; ++c) {
+      const T& m = mP[3 * i + c];
+      Sbar[3 * i + c] += m * (1.0 - kpw);
+      Pbar[3 * k + c] -= m * w[j];
+      Pbar[3 * j + c] += m * w[k];
+      Pbar[3 * i + c] += m * (-kpp);
+      pk += m * P[3 * k + c];
+      pj += m * P[3 * j + c];
+    }
+    wbar[j] -= pk;
+    wbar[k] += pj;
   }
 }
 
-/// Gradient of lambda^T rk4Sensitivity(z, tau) with respect to z and tau (reverse mode through
-/// the stages). With T a first-order Dual seeded on (omega, tau), the gradients' derivatives are
-/// the second derivatives of lambda^T Psi: the (omega, tau) block and, in zbar[3..], the mixed
-/// (S, (omega, tau)) block.
+/// Gradient of lambda^T rk4AttitudeInformation(z, tau) with respect to z and tau (reverse mode
+/// through the stages). With T a first-order Dual seeded on (omega, tau), the gradients'
+/// derivatives are the second derivatives of lambda^T Psi: the (omega, tau) block and, in
+/// zbar[3..], the mixed ((S_w, S_phi), (omega, tau)) block (Psi is affine in S_w, S_phi).
 template <typename T>
-void rk4SensitivityVjp(const T* z, const T* tau, const double* inertia, double h, const double* lambda, T* zbar,
-                       T* taubar) {
-  T k1[12], k2[12], k3[12], y2[12], y3[12], y4[12];
-  omegaSensitivityRates(z, tau, inertia, k1);
-  for (int i = 0; i < 12; ++i) y2[i] = z[i] + (0.5 * h) * k1[i];
-  omegaSensitivityRates(y2, tau, inertia, k2);
-  for (int i = 0; i < 12; ++i) y3[i] = z[i] + (0.5 * h) * k2[i];
-  omegaSensitivityRates(y3, tau, inertia, k3);
-  for (int i = 0; i < 12; ++i) y4[i] = z[i] + h * k3[i];
-  T kb1[12], kb2[12], kb3[12], kb4[12], yb[12];
-  for (int i = 0; i < 12; ++i) {
+void rk4AttitudeInformationVjp(const T* z, const T* tau, const double* inertia, const double* gain, double h,
+                               const double* lambda, T* zbar, T* taubar) {
+  T k1[kNz], k2[kNz], k3[kNz], y2[kNz], y3[kNz], y4[kNz];
+  attitudeInformationRates(z, tau, inertia, gain, k1);
+  for (int i = 0; i < kNz; ++i) y2[i] = z[i] + (0.5 * h) * k1[i];
+  attitudeInformationRates(y2, tau, inertia, gain, k2);
+  for (int i = 0; i < kNz; ++i) y3[i] = z[i] + (0.5 * h) * k2[i];
+  attitudeInformationRates(y3, tau, inertia, gain, k3);
+  for (int i = 0; i < kNz; ++i) y4[i] = z[i] + h * k3[i];
+  T kb1[kNz], kb2[kNz], kb3[kNz], kb4[kNz], yb[kNz];
+  for (int i = 0; i < kNz; ++i) {
     zbar[i] = T(lambda[i]);
     kb1[i] = T(lambda[i] * h / 6.0);
     kb2[i] = T(lambda[i] * h / 3.0);
@@ -250,40 +288,41 @@ void rk4SensitivityVjp(const T* z, const T* tau, const double* inertia, double h
     yb[i] = T(0.0);
   }
   for (int i = 0; i < 3; ++i) taubar[i] = T(0.0);
-  omegaSensitivityRatesVjp(y4, tau, inertia, kb4, yb, taubar);
-  for (int i = 0; i < 12; ++i) {
+  attitudeInformationRatesVjp(y4, tau, inertia, gain, kb4, yb, taubar);
+  for (int i = 0; i < kNz; ++i) {
     zbar[i] += yb[i];
     kb3[i] += h * yb[i];
     yb[i] = T(0.0);
   }
-  omegaSensitivityRatesVjp(y3, tau, inertia, kb3, yb, taubar);
-  for (int i = 0; i < 12; ++i) {
+  attitudeInformationRatesVjp(y3, tau, inertia, gain, kb3, yb, taubar);
+  for (int i = 0; i < kNz; ++i) {
     zbar[i] += yb[i];
     kb2[i] += (0.5 * h) * yb[i];
     yb[i] = T(0.0);
   }
-  omegaSensitivityRatesVjp(y2, tau, inertia, kb2, yb, taubar);
-  for (int i = 0; i < 12; ++i) {
+  attitudeInformationRatesVjp(y2, tau, inertia, gain, kb2, yb, taubar);
+  for (int i = 0; i < kNz; ++i) {
     zbar[i] += yb[i];
     kb1[i] += (0.5 * h) * yb[i];
     yb[i] = T(0.0);
   }
-  omegaSensitivityRatesVjp(z, tau, inertia, kb1, yb, taubar);
-  for (int i = 0; i < 12; ++i) zbar[i] += yb[i];
+  attitudeInformationRatesVjp(z, tau, inertia, gain, kb1, yb, taubar);
+  for (int i = 0; i < kNz; ++i) zbar[i] += yb[i];
 }
 
-/// One RK4 step of the omega subsystem with its sensitivities; z = [omega(3), S(9)].
+/// One RK4 step of attitudeInformationRates with tau and the gains held over h;
+/// z = [omega (3), S_w (9), S_phi (9)].
 template <typename T>
-void rk4Sensitivity(const T* z, const T* tau, const double* inertia, double h, T* out) {
-  T k1[12], k2[12], k3[12], k4[12], y[12];
-  omegaSensitivityRates(z, tau, inertia, k1);
-  for (int i = 0; i < 12; ++i) y[i] = z[i] + (0.5 * h) * k1[i];
-  omegaSensitivityRates(y, tau, inertia, k2);
-  for (int i = 0; i < 12; ++i) y[i] = z[i] + (0.5 * h) * k2[i];
-  omegaSensitivityRates(y, tau, inertia, k3);
-  for (int i = 0; i < 12; ++i) y[i] = z[i] + h * k3[i];
-  omegaSensitivityRates(y, tau, inertia, k4);
-  for (int i = 0; i < 12; ++i) out[i] = z[i] + (h / 6.0) * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+void rk4AttitudeInformation(const T* z, const T* tau, const double* inertia, const double* gain, double h, T* out) {
+  T k1[kNz], k2[kNz], k3[kNz], k4[kNz], y[kNz];
+  attitudeInformationRates(z, tau, inertia, gain, k1);
+  for (int i = 0; i < kNz; ++i) y[i] = z[i] + (0.5 * h) * k1[i];
+  attitudeInformationRates(y, tau, inertia, gain, k2);
+  for (int i = 0; i < kNz; ++i) y[i] = z[i] + (0.5 * h) * k2[i];
+  attitudeInformationRates(y, tau, inertia, gain, k3);
+  for (int i = 0; i < kNz; ++i) y[i] = z[i] + h * k3[i];
+  attitudeInformationRates(y, tau, inertia, gain, k4);
+  for (int i = 0; i < kNz; ++i) out[i] = z[i] + (h / 6.0) * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
 }
 
 }  // namespace local_planner
