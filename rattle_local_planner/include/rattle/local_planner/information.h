@@ -35,8 +35,10 @@
 ///   S_w = d omegahat / dI and S_phi = d phihat / dI (body axes) follow the filtered variational
 ///   system of Euler's equations and the attitude kinematics, integrated with the dynamics' RK4;
 ///   F_II += nu_k n_s (S_w^T S_w / sigma_w^2 (times the rate channels used) + S_phi^T S_phi / sigma_phi^2).
-/// Neglected, with the reason: the velocity's dependence on I through R(q) (its signal
-/// |a| dphi is below 2 % of the attitude channel's at the planning limits, so F_mI = 0); the
+/// Neglected, with the reason: the velocity's dependence on I through R(q) (d v = int R [a]x dphi:
+/// at most |a| T = 0.19 m/s per rad over a 12 s push at the force limit, against the attitude's
+/// own 1 and sigma_v / sigma_phi = 2.2, so below 1 % of the attitude channel's information and
+/// F_mI = 0); the
 /// gyroscopic and frame-rotation couplings in the gains K (not in sigma) and the cross-covariance
 /// of motion and theta at the plan start (the prior enters as P^-1 of theta alone).
 /// F is stored as its 7 distinct entries [F_mm, F_xx, F_xy, F_xz, F_yy, F_yz, F_zz] (x, y, z = Ixx,
