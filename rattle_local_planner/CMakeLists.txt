@@ -13,4 +13,7 @@ rattle_add_gtest(rattle_local_planner_test
   SOURCES test/test_covar_weight.cpp test/test_derivatives.cpp test/test_planner.cpp
   DEPS rattle_local_planner)
 
-rattle_add_node(rattle_local_planner_node SOURCES node/local_planner_node.cpp DEPS rattle_local_planner rattle_mission)
+# The node calls the flight loop's glue (rattle_mission) and reads the estimator's settings for its
+# measurement model (nodes may use any component).
+rattle_add_node(rattle_local_planner_node SOURCES node/local_planner_node.cpp
+  DEPS rattle_local_planner rattle_estimator rattle_mission)

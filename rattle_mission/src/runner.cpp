@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -90,6 +91,7 @@ std::vector<unsigned int> parseSeeds(const std::string& text) {
 
 RunSummary runMission(const RunnerOptions& opt, const std::function<void(const std::string&)>& progress) {
   const auto wall0 = std::chrono::steady_clock::now();
+  const std::clock_t cpu0 = std::clock();
   model::Scenario sc = model::Scenario::load(opt.scenario_file);
   sc.seed = opt.seed;
   if (opt.weighting) sc.information.mode = *opt.weighting;
@@ -111,7 +113,7 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
   local_planner::LocalPlannerSettings ls = local_planner::LocalPlannerSettings::load(cfg + "/local_planner.yaml");
   ls.applyScenario(sc);
   if (opt.deterministic_budget) ls.wall_time_budget_s = 1e6;
-  local_planner::LocalPlanner lp(ls);
+  local_planner::LocalPlanner lp(ls, es.measurementModel());
 
   const tube_mpc::TubeMpcSettings ts = tube_mpc::TubeMpcSettings::load(cfg + "/tube_mpc.yaml");
   tube_mpc::TubeMpc mpc(ts, tube_mpc::worldForceLimit(ts, sc.robot.planning_force_max));
@@ -247,6 +249,7 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
       req.theta_hat = snap.theta;
       req.covariance = snap.covariance;
       req.reference = &global_ref;
+      req.motion_tracked_s = t;  // the estimator tracks the motion from the first sample at t = 0
       Vec3 z_extent;
       for (int a = 0; a < 3; ++a) z_extent(a) = mpc.hasModel() ? mpc.model().axis[a].mrpi.extent(0) : 0.0;
       out.max_z_extent_m = std::max(out.max_z_extent_m, z_extent.norm());
@@ -400,6 +403,7 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
   out.torque_correlation = torque_corr_all.value();
   out.attitude_error_rms_rad = att_err_n ? std::sqrt(att_err_sq / att_err_n) : 0.0;
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  out.cpu_time_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
   return out;
 }
 
@@ -477,6 +481,7 @@ std::string toJson(const RunSummary& s, int indent) {
   field("gamma_on_s", vec(s.gamma_on_s));
   field("mission_time_s", num(s.mission_time_s));
   field("wall_time_s", num(s.wall_time_s));
+  field("cpu_time_s", num(s.cpu_time_s));
   field("force_clip_fraction", num(s.force_clip_fraction));
   field("torque_clip_fraction", num(s.torque_clip_fraction));
   field("torque_correlation", num(s.torque_correlation));

@@ -78,6 +78,7 @@ struct RunSummary {
   // Beyond the fields: what a user checks next.
   double mission_time_s{0.0};
   double wall_time_s{0.0};
+  double cpu_time_s{0.0};  ///< processor time of the run (independent of other load on the machine)
   double force_clip_fraction{0.0};   ///< fraction of wrench commands whose body force was clipped
   double torque_clip_fraction{0.0};
   double torque_correlation{0.0};    ///< applied vs planned torque over the local plans
