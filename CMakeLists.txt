@@ -63,3 +63,8 @@ endif()
 rattle_add_gtest(rattle_mission_in_process_test
   SOURCES test/test_mission_in_process.cpp
   DEPS rattle_sim rattle_estimator rattle_global_planner rattle_local_planner rattle_tube_mpc)
+
+# Every layer's force limit derives from the robot file; a plan at the limits is executed unclipped.
+rattle_add_gtest(rattle_limits_chain_test
+  SOURCES test/test_limits_chain.cpp
+  DEPS rattle_sim rattle_estimator rattle_global_planner rattle_local_planner rattle_tube_mpc)

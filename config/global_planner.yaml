@@ -1,5 +1,6 @@
 # rattle_global_planner: kinodynamic RRT over [r_world, v_world] with motion primitives.
-# SI units; forces in the world frame (the translational plan holds the attitude fixed).
+# SI units; forces in the world frame (the translational plan holds the attitude fixed). Primitive
+# forces are derived from the robot file and the tube MPC's tightening, not written here.
 planner:
   algorithm: rattle            # rattle | ompl_rrt | ompl_kpiece1 | ompl_sst | ompl_est | ompl_pdst
   time_budget: 1.0             # s of wall clock per plan
@@ -9,16 +10,11 @@ planner:
   return_approximate: true     # on timeout publish nothing but report the best branch's distance
   improve_time: 0.0            # s of anytime improvement after the first solution (0 = off)
 
-primitives:                    # U_mp of the flight code: zero and +-0.1 N per axis, held 2 s
+primitives:                    # U_mp: zero and +-F on each world axis, held `duration`
   duration: 2.0                # s
-  forces_world:
-    - [0.0, 0.0, 0.0]
-    - [0.1, 0.0, 0.0]
-    - [-0.1, 0.0, 0.0]
-    - [0.0, 0.1, 0.0]
-    - [0.0, -0.1, 0.0]
-    - [0.0, 0.0, 0.1]
-    - [0.0, 0.0, -0.1]
+  force_fraction: 0.8          # F = force_fraction * min(tube tightened world limit) * m_hat / (m_hat + k sigma)
+                               # at planning time (rattle::model::primitiveForceMagnitude, docs/limits.md);
+                               # the rest is left to the local plan's excitation and to tracking
 
 metric:                        # d = sqrt((wp |dp|)^2 + (wv |dv|)^2)
   position_weight: 1.0         # 1/m

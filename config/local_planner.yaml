@@ -11,9 +11,11 @@ weights:               # diagonal Q on the error against the global plan, R on t
   force: [1.0, 1.0, 1.0]            # 1/N^2
   torque: [1.0, 1.0, 1.0]           # 1/(N m)^2
   terminal_scale: 10.0              # Q_N = terminal_scale Q
-limits:
-  force_max_body: [0.15, 0.15, 0.15]       # N per axis (RATTLE planning limit)
-  torque_max_body: [0.015, 0.015, 0.015]   # N m per axis
+limits:                      # force and torque boxes: the robot file's planning limits (docs/limits.md)
+  world_force_constraint: world_box  # world_box: |R(q_k) F_k| <= the tube's executable world limit per axis
+                                     # | ball: |F_k| <= its smallest axis | none: body box only
+  torque_fraction: 1.0               # torque box = this * robot planning_torque_max (the tube's attitude PD
+                                     # tracks the planned attitude; it does not feed the planned torque forward)
   velocity_max_world: [0.1, 0.1, 0.1]      # m/s at the nodes
   omega_max_body: [0.1745, 0.1745, 0.1745] # rad/s at the nodes (nominal flight limit)
 obstacles:

@@ -20,6 +20,7 @@
 #include "rattle/global_planner/settings.h"
 #include "rattle/local_planner/local_planner.h"
 #include "rattle/local_planner/settings.h"
+#include "rattle/model/limits.h"
 #include "rattle/model/scenario.h"
 #include "rattle/sim/simulator.h"
 #include "rattle/tube_mpc/attitude_pd.h"
@@ -63,10 +64,14 @@ TEST_P(MissionInProcess, TwoWallsReachesGoalSafelyLearnsAndFeedsEstimatesForward
   es.applyScenario(sc);
   estimator::Estimator est(es);
 
-  global_planner::GlobalPlanner gp(global_planner::GlobalPlannerSettings::load(kRoot + "/config/global_planner.yaml"));
+  // Primitives: the robot's default until the plan, then the tube's executable limit (docs/limits.md).
+  global_planner::GlobalPlannerSettings gs = global_planner::GlobalPlannerSettings::load(kRoot + "/config/global_planner.yaml");
+  gs.setPrimitiveForce(model::primitiveForceMagnitude(model::inscribedWorldForceBox(sc.robot.planning_force_max),
+                                                      sc.prior.theta0(0), 0.0, 0.0, gs.primitive_force_fraction));
+  global_planner::GlobalPlanner gp(gs);
   gp.setWorld(sc.world);
 
-  local_planner::LocalPlannerSettings ls = local_planner::LocalPlannerSettings::load(kRoot + "/config/local_planner.yaml");
+  local_planner::LocalPlannerSettings ls = local_planner::LocalPlannerSettings::load(kRoot + "/config/local_planner.yaml", sc.robot);
   // The outcome must not depend on this machine's load: the solver budget here is its iteration
   // limit, not the wall clock (the deadline path is tested in the local planner's own tests).
   ls.wall_time_budget_s = 120.0;
@@ -124,6 +129,10 @@ TEST_P(MissionInProcess, TwoWallsReachesGoalSafelyLearnsAndFeedsEstimatesForward
 
     // Global plan after the hold, from the measured state with the current mass estimate.
     if (!have_global && t >= sc.hold_before_plan_s) {
+      const tube_mpc::TubeModel& tm = mpc.model();
+      const Vec3 tightened(tm.axis[0].tightened_force_max_N, tm.axis[1].tightened_force_max_N, tm.axis[2].tightened_force_max_N);
+      gp.setPrimitiveForce(model::primitiveForceMagnitude(tightened, tm.mass_hat_kg, tm.mass_sigma_kg, tm.coverage_sigma,
+                                                          gs.primitive_force_fraction));
       global_planner::PlanRequest req;
       req.start_world << s.r_world, s.v_world;
       req.goal_position_world = goal;
@@ -147,6 +156,8 @@ TEST_P(MissionInProcess, TwoWallsReachesGoalSafelyLearnsAndFeedsEstimatesForward
       req.covariance = snap.covariance;
       req.reference = &global_ref;
       req.world = sc.world;
+      const tube_mpc::TubeModel& tm = mpc.model();  // what the tube executes now
+      req.force_max_world = Vec3(tm.axis[0].tightened_force_max_N, tm.axis[1].tightened_force_max_N, tm.axis[2].tightened_force_max_N);
       const local_planner::LocalPlan plan = lp.plan(req);
       ++local_plans;
       const Vec3 r0 = s.r_world;

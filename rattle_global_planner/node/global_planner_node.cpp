@@ -13,8 +13,10 @@
 #include <rattle/NodeStatus.h>
 #include <rattle/ParameterEstimate.h>
 #include <rattle/Trajectory.h>
+#include <rattle/TubeStatus.h>
 
 #include "rattle/global_planner/replan_manager.h"
+#include "rattle/model/limits.h"
 #include "rattle/model/scenario.h"
 #include "rattle/msgs/conversions.h"
 #include "rattle/msgs/names.h"
@@ -49,6 +51,13 @@ class GlobalPlannerNode {
     world_frame_ = scenario_.world.frame_id;
     attitude_ = scenario_.goal.pose.world_q_body;
     settings_.default_mass_kg = std::min(settings_.mass_max_kg, std::max(settings_.mass_min_kg, scenario_.prior.theta0(0)));
+    // Primitives until the tube reports its executable limit: the fraction of the tube's
+    // untightened world box for the robot's body limits (docs/limits.md).
+    const double f_default = msgs::loadOrDie<double>("global_planner", [&] {
+      return model::primitiveForceMagnitude(model::inscribedWorldForceBox(scenario_.robot.planning_force_max),
+                                            settings_.default_mass_kg, 0.0, 0.0, settings_.primitive_force_fraction);
+    });
+    settings_.setPrimitiveForce(f_default);
     ROS_INFO("global_planner: %s", settings_.describe().c_str());
 
     manager_ = std::make_unique<ReplanManager>(settings_, scenario_.world);
@@ -60,6 +69,7 @@ class GlobalPlannerNode {
     obstacles_sub_ = nh.subscribe(names::kObstacles, 5, &GlobalPlannerNode::onObstacles, this);
     insert_sub_ = nh.subscribe(names::kObstacleInsert, 5, &GlobalPlannerNode::onInsert, this);
     estimate_sub_ = nh.subscribe(names::kEstimate, 5, &GlobalPlannerNode::onEstimate, this);
+    tube_sub_ = nh.subscribe(names::kTubeStatus, 2, &GlobalPlannerNode::onTubeStatus, this);
     const char* state_topic = settings_.state_source == "odom" ? names::kOdom : names::kGroundTruth;
     state_sub_ = nh.subscribe(state_topic, 20, &GlobalPlannerNode::onState, this);
     replan_srv_ = nh.advertiseService(names::kReplan, &GlobalPlannerNode::onReplan, this);
@@ -93,6 +103,27 @@ class GlobalPlannerNode {
     std::string why;
     if (!msgs::allFinite(m)) return reject("estimate", "not finite");
     if (!manager_->setMass(m.mass, &why)) reject("estimate", why);
+  }
+
+  // The tube's executable world force at its current estimate sets the next plans' primitives.
+  void onTubeStatus(const rattle::TubeStatus& m) {
+    if (m.status != rattle::TubeStatus::OK && m.status != rattle::TubeStatus::REDUCED_COVERAGE &&
+        m.status != rattle::TubeStatus::QP_NOT_OPTIMAL) {
+      return;  // no certified tube: keep the previous primitives
+    }
+    const Vec3 tightened(m.tightened_force_max[0], m.tightened_force_max[1], m.tightened_force_max[2]);
+    if (!tightened.allFinite() || !(tightened.array() > 0.0).all() || !std::isfinite(m.mass_hat) ||
+        !(m.mass_hat > 0.0) || !std::isfinite(m.mass_sigma) || m.mass_sigma < 0.0 || !(m.coverage_sigma >= 0.0)) {
+      return reject("tube status", "executable force limit or estimate not usable");
+    }
+    const double f = model::primitiveForceMagnitude(tightened, m.mass_hat, m.mass_sigma, m.coverage_sigma,
+                                                    settings_.primitive_force_fraction);
+    std::string why;
+    if (!manager_->setPrimitiveForce(f, &why)) return reject("tube status", why);
+    if (!have_tube_status_) {
+      have_tube_status_ = true;
+      ROS_INFO("global_planner: primitives follow the tube's executable limit: %.4f N now", f);
+    }
   }
 
   void onState(const nav_msgs::Odometry& m) {
@@ -236,12 +267,13 @@ class GlobalPlannerNode {
   msgs::StatusPublisher status_;
   msgs::RejectCounter rejects_;
   ros::Publisher plan_pub_, marker_pub_;
-  ros::Subscriber goal_sub_, obstacles_sub_, insert_sub_, estimate_sub_, state_sub_;
+  ros::Subscriber goal_sub_, obstacles_sub_, insert_sub_, estimate_sub_, state_sub_, tube_sub_;
   ros::ServiceServer replan_srv_;
   ros::Timer tick_;
   std::string world_frame_{"world"};
   Eigen::Quaterniond attitude_{Eigen::Quaterniond::Identity()};
   bool plan_to_scenario_goal_{true};
+  bool have_tube_status_{false};
   double hold_before_plan_s_{0.0};
   bool started_{false};
   double t_ref_{0.0};

@@ -1,5 +1,7 @@
 #include "rattle/global_planner/planner.h"
 
+#include <stdexcept>
+
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -72,12 +74,19 @@ struct GlobalPlanner::Ompl {
 GlobalPlanner::GlobalPlanner(const GlobalPlannerSettings& settings) : settings_(settings) {
   ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
   if (settings_.primitive_forces_world.empty()) {
-    settings_.primitive_forces_world = GlobalPlannerSettings::axisPrimitives(0.1);
+    throw std::invalid_argument(
+        "global planner: no primitive forces; derive them with model::primitiveForceMagnitude and "
+        "GlobalPlannerSettings::setPrimitiveForce");
   }
   setWorld(world_);
 }
 
 GlobalPlanner::~GlobalPlanner() = default;
+
+void GlobalPlanner::setPrimitiveForce(double force_N) {
+  settings_.setPrimitiveForce(force_N);
+  setWorld(world_);
+}
 
 void GlobalPlanner::setWorld(const model::World& world) {
   world_ = world;

@@ -1,5 +1,6 @@
 #include "rattle/global_planner/replan_manager.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -20,9 +21,18 @@ const char* toString(ReplanEvent::Kind k) {
   return "unknown";
 }
 
+namespace {
+double largestPrimitiveForce(const GlobalPlannerSettings& s) {
+  double f = 0.0;
+  for (const auto& p : s.primitive_forces_world) f = std::max(f, p.cwiseAbs().maxCoeff());
+  return f;
+}
+}  // namespace
+
 ReplanManager::ReplanManager(const GlobalPlannerSettings& settings, const model::World& world)
     : planner_(settings), mass_kg_(settings.default_mass_kg) {
   planner_.setWorld(world);
+  primitive_force_N_ = largestPrimitiveForce(planner_.settings());
 }
 
 bool ReplanManager::setRobotState(const TransState& x, double stamp_s, std::string* why) {
@@ -33,6 +43,15 @@ bool ReplanManager::setRobotState(const TransState& x, double stamp_s, std::stri
   state_ = x;
   state_stamp_s_ = stamp_s;
   has_state_ = true;
+  return true;
+}
+
+bool ReplanManager::setPrimitiveForce(double f, std::string* why) {
+  if (!std::isfinite(f) || !(f > 0.0)) {
+    if (why) *why = "primitive force " + std::to_string(f) + " N is not positive";
+    return false;
+  }
+  primitive_force_N_ = f;
   return true;
 }
 
@@ -165,6 +184,9 @@ ReplanEvent ReplanManager::replan(double now_s, const std::string& trigger) {
     return ev;
   }
 
+  // Primitives for the limit the tube can execute now (rebuilding the problem only when it changed).
+  const double f_now = largestPrimitiveForce(planner_.settings());
+  if (std::abs(primitive_force_N_ - f_now) > 1e-9 * f_now) planner_.setPrimitiveForce(primitive_force_N_);
   PlanRequest req;
   req.start_world = x_sw;
   req.goal_position_world = goal_;
@@ -189,7 +211,8 @@ ReplanEvent ReplanManager::replan(double now_s, const std::string& trigger) {
   ev.plan_start_s = t_sw;
   std::ostringstream os;
   os << trigger << ": " << (from_plan ? "from the plan" : "from the robot state") << " at t_sw, "
-     << plan_.rows.size() << " rows, " << plan_.duration() << " s, mass " << mass_kg_ << " kg, "
+     << plan_.rows.size() << " rows, " << plan_.duration() << " s, mass " << mass_kg_ << " kg, primitives "
+     << primitive_force_N_ << " N, "
      << ev.result.solve_time_s * 1e3 << " ms";
   ev.reason = os.str();
   return ev;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 #include "rattle/model/config.h"
 
@@ -45,6 +46,14 @@ std::vector<Vec3> GlobalPlannerSettings::axisPrimitives(double f) {
           Vec3(0.0, -f, 0.0), Vec3(0.0, 0.0, f), Vec3(0.0, 0.0, -f)};
 }
 
+void GlobalPlannerSettings::setPrimitiveForce(double f) {
+  if (!std::isfinite(f) || !(f > 0.0)) {
+    throw std::invalid_argument("global planner: primitive force must be positive and finite, got " +
+                                std::to_string(f));
+  }
+  primitive_forces_world = axisPrimitives(f);
+}
+
 GlobalPlannerSettings GlobalPlannerSettings::load(const std::string& file) {
   using model::ConfigNode;
   const ConfigNode root = ConfigNode::loadFile(file);
@@ -67,22 +76,14 @@ GlobalPlannerSettings GlobalPlannerSettings::load(const std::string& file) {
 
   const ConfigNode prim = root["primitives"];
   s.primitive_duration_s = prim.getPositive("duration");
-  const ConfigNode forces = prim["forces_world"];
-  if (!forces.isSequence() || forces.size() == 0) prim.fail("forces_world", "a non-empty list of [Fx, Fy, Fz]");
-  for (size_t i = 0; i < forces.size(); ++i) {
-    const ConfigNode f = forces.at(i);
-    if (!f.isSequence() || f.size() != 3) {
-      prim.fail("forces_world[" + std::to_string(i) + "]", "a list of 3 finite numbers (N)");
-    }
-    Vec3 v;
-    for (int k = 0; k < 3; ++k) {
-      double x = 0.0;
-      if (!YAML::convert<double>::decode(f.raw()[k], x) || !std::isfinite(x)) {
-        prim.fail("forces_world[" + std::to_string(i) + "]", "a list of 3 finite numbers (N)");
-      }
-      v(k) = x;
-    }
-    s.primitive_forces_world.push_back(v);
+  if (prim.has("forces_world")) {
+    prim.fail("forces_world",
+              "no such field: primitive forces are derived from the robot's limits and the tube's tightening "
+              "(primitives.force_fraction, docs/limits.md)");
+  }
+  s.primitive_force_fraction = prim.getPositive("force_fraction");
+  if (s.primitive_force_fraction > 1.0) {
+    prim.fail("force_fraction", "a number in (0, 1]", std::to_string(s.primitive_force_fraction));
   }
 
   const ConfigNode m = root["metric"];
@@ -133,7 +134,8 @@ std::string GlobalPlannerSettings::describe() const {
   os << "algorithm " << toString(algorithm) << ", budget " << time_budget_s << " s, max_iterations "
      << max_iterations << ", goal_bias " << goal_bias << ", seed " << seed << ", improve " << improve_time_s
      << " s\n";
-  os << "primitives: " << primitive_forces_world.size() << " forces held " << primitive_duration_s << " s:";
+  os << "primitives: fraction " << primitive_force_fraction << " of the executable force; "
+     << primitive_forces_world.size() << " forces held " << primitive_duration_s << " s:";
   for (const auto& f : primitive_forces_world) os << " [" << f.transpose() << "]";
   os << "\nmetric weights p " << position_weight << " v " << velocity_weight << "; goal tolerance "
      << goal_position_tolerance_m << " m, " << goal_velocity_tolerance_mps << " m/s\n";

@@ -44,7 +44,7 @@ Problem loadProblem(const std::string& file, bool with_insertions) {
 
 int main(int argc, char** argv) {
   const int runs = argc > 1 ? std::atoi(argv[1]) : 100;
-  const GlobalPlannerSettings settings = GlobalPlannerSettings::load(sourcePath("config/global_planner.yaml"));
+  const GlobalPlannerSettings settings = testing::defaultSettings();  // primitives derived from the robot file
   model::BenchEntries entries;
   const std::vector<Problem> problems{loadProblem("config/scenarios/iss_two_walls.yaml", false),
                                       loadProblem("config/scenarios/iss_astronaut_replan.yaml", true)};

@@ -1,5 +1,6 @@
 // The global planner on the shipped ISS scenarios (statistical, seeded) and its status values.
 #include <fstream>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 
@@ -237,10 +238,32 @@ TEST(Settings, LoadsShippedFileAndNamesBadField) {
     EXPECT_EQ(e.field(), "planner.goal_bias");
     EXPECT_EQ(e.file(), bad);
   }
-  {
+  // Primitive forces are derived, never written: the old list is refused by name, the fraction checked.
+  for (const std::string& edit : {"forces_world", "fraction_high", "fraction_nan"}) {
     YAML::Node n = YAML::LoadFile(sourcePath("config/global_planner.yaml"));
-    n["primitives"]["forces_world"][2] = YAML::Load("[0.1, .nan, 0.0]");
+    if (edit == "forces_world") n["primitives"]["forces_world"] = YAML::Load("[[0.1, 0.0, 0.0]]");
+    if (edit == "fraction_high") n["primitives"]["force_fraction"] = 1.5;
+    if (edit == "fraction_nan") n["primitives"]["force_fraction"] = YAML::Load(".nan");
     std::ofstream(bad) << n;
+    try {
+      GlobalPlannerSettings::load(bad);
+      FAIL() << "expected a ConfigError for " << edit;
+    } catch (const model::ConfigError& e) {
+      EXPECT_EQ(e.field(), edit == "forces_world" ? "primitives.forces_world" : "primitives.force_fraction") << e.what();
+      EXPECT_EQ(e.file(), bad);
+    }
   }
-  EXPECT_THROW(GlobalPlannerSettings::load(bad), model::ConfigError);
+}
+
+TEST(Settings, PrimitivesAreDerivedFromTheExecutableLimit) {
+  GlobalPlannerSettings s = GlobalPlannerSettings::load(sourcePath("config/global_planner.yaml"));
+  EXPECT_TRUE(s.primitive_forces_world.empty());
+  EXPECT_THROW(GlobalPlanner{s}, std::invalid_argument);
+  // 0.8 of a 0.07 N executable limit with a converged mass: 0.056 N on each axis.
+  s.primitive_force_fraction = 0.8;
+  s.setPrimitiveForce(model::primitiveForceMagnitude(Vec3::Constant(0.07), 9.58, 0.0, 2.0, s.primitive_force_fraction));
+  ASSERT_EQ(s.primitive_forces_world.size(), 7u);
+  EXPECT_TRUE(s.primitive_forces_world[0].isZero(0.0));
+  for (size_t i = 1; i < 7; ++i) EXPECT_NEAR(s.primitive_forces_world[i].cwiseAbs().sum(), 0.056, 1e-15);
+  EXPECT_THROW(s.setPrimitiveForce(0.0), std::invalid_argument);
 }

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "rattle/global_planner/planner.h"
+#include "rattle/model/limits.h"
 #include "rattle/model/scenario.h"
 
 namespace rattle {
@@ -14,8 +15,14 @@ namespace testing {
 
 inline std::string sourcePath(const std::string& rel) { return std::string(RATTLE_SOURCE_DIR) + "/" + rel; }
 
+/// The shipped settings with primitives derived from the shipped robot as when no tube status
+/// exists: the fraction of the tube's untightened world box, mass converged.
 inline GlobalPlannerSettings defaultSettings() {
-  return GlobalPlannerSettings::load(sourcePath("config/global_planner.yaml"));
+  GlobalPlannerSettings s = GlobalPlannerSettings::load(sourcePath("config/global_planner.yaml"));
+  const model::RobotDescription robot = model::RobotDescription::load(sourcePath("config/astrobee.yaml"));
+  s.setPrimitiveForce(model::primitiveForceMagnitude(model::inscribedWorldForceBox(robot.planning_force_max),
+                                                     robot.params.mass, 0.0, 0.0, s.primitive_force_fraction));
+  return s;
 }
 
 struct Problem {

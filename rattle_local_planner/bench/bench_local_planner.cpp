@@ -2,7 +2,14 @@
 // from CovarWeight at the estimator's prior). Writes results/bench/local_planner.json.
 //   local_planner/n40       warm-started replans, each one step (dt) after the previous plan
 //   local_planner/n40_cold  cold starts at several points along the global plan
+// Arguments (all optional): source root; world force constraint (world_box | ball | none, default:
+// the file's); executable world force limit per axis in N (default: the robot's untightened tube
+// box, as when no tube status exists). Also reports the mass information diag(F)_m of the plans
+// (proportional to sum_k |F_k|^2) and the largest world force component.
+#include <algorithm>
 #include <cstdio>
+#include <cstdlib>
+#include <string>
 #include <vector>
 
 #include "../test/iss_segment.h"
@@ -13,7 +20,21 @@ using namespace rattle::local_planner;
 
 int main(int argc, char** argv) {
   const std::string root = argc > 1 ? argv[1] : std::string(RATTLE_SOURCE_DIR);
-  auto settings = LocalPlannerSettings::load(root + "/config/local_planner.yaml");
+  auto settings = LocalPlannerSettings::load(root + "/config/local_planner.yaml",
+                                             model::RobotDescription::load(root + "/config/astrobee.yaml"));
+  if (argc > 2) {
+    const std::string c = argv[2];
+    settings.world_force_constraint = c == "ball"   ? WorldForceConstraint::kBall
+                                      : c == "none" ? WorldForceConstraint::kNone
+                                                    : WorldForceConstraint::kWorldBox;
+  }
+  std::optional<Vec3> force_max_world;
+  if (argc > 3) force_max_world = Vec3::Constant(std::atof(argv[3]));
+  auto request = [&](const model::Scenario& sc, const ReferenceTrajectory& ref, double t0) {
+    PlanRequest r = iss::issRequest(sc, ref, t0);
+    r.force_max_world = force_max_world;
+    return r;
+  };
   // Time to convergence is what is measured: the node's wall-clock budget would cut it off.
   settings.wall_time_budget_s = 30.0;
   const auto sc = model::Scenario::load(root + "/config/scenarios/iss_two_walls.yaml");
@@ -22,8 +43,24 @@ int main(int argc, char** argv) {
   std::printf("%s\n", settings.summary().c_str());
 
   model::BenchEntries entries;
+  std::vector<double> fisher_mass, world_force_max;
+  auto record = [&](const LocalPlan& p) {
+    if (!hasPlan(p.status)) return;
+    fisher_mass.push_back(p.fisher_diag(0));
+    double fw = 0.0;
+    for (size_t k = 0; k < p.u.size(); ++k) {
+      fw = std::max(fw, (model::quatFromState(p.x[k]).normalized() * Vec3(p.u[k].head<3>())).cwiseAbs().maxCoeff());
+    }
+    world_force_max.push_back(fw);
+  };
   auto summarise = [&](const std::string& name, const std::vector<double>& ms, const std::vector<double>& it,
                        const std::vector<double>& kkt, int converged, int runs) {
+    entries[name]["median_fisher_mass"] = model::percentile(fisher_mass, 50);
+    entries[name]["max_world_force_N"] = model::percentile(world_force_max, 100);
+    std::printf("%-24s Fisher mass median %.4g, largest world force component %.4f N\n", name.c_str(),
+                model::percentile(fisher_mass, 50), model::percentile(world_force_max, 100));
+    fisher_mass.clear();
+    world_force_max.clear();
     entries[name]["median_ms"] = model::percentile(ms, 50);
     entries[name]["p95_ms"] = model::percentile(ms, 95);
     entries[name]["median_iterations"] = model::percentile(it, 50);
@@ -43,7 +80,8 @@ int main(int argc, char** argv) {
     int ok = 0, runs = 0;
     for (double t0 = 0.0; t0 < ref.endTime() - 1.0; t0 += 4.5) {
       planner.resetWarmStart();
-      const LocalPlan p = planner.plan(iss::issRequest(sc, ref, t0));
+      const LocalPlan p = planner.plan(request(sc, ref, t0));
+      record(p);
       ms.push_back(1e3 * p.solve_time_s);
       it.push_back(p.iterations);
       kkt.push_back(p.kkt_error);
@@ -59,13 +97,14 @@ int main(int argc, char** argv) {
     int ok = 0, runs = 0;
     for (double t_chain = 0.0; t_chain < ref.endTime() - 1.0; t_chain += 12.0) {
       planner.resetWarmStart();
-      PlanRequest req = iss::issRequest(sc, ref, t_chain);
+      PlanRequest req = request(sc, ref, t_chain);
       LocalPlan prev = planner.plan(req);
       for (int step = 1; step <= 8 && hasPlan(prev.status); ++step) {
         req.t0_s = t_chain + step * settings.dt_s;
         req.x0 = prev.x[1];
         req.x0.segment<3>(model::kVel) += Vec3(2e-4, -1e-4, 1e-4);  // the tracked state is never exactly the plan
         const LocalPlan p = planner.plan(req);
+        record(p);
         ms.push_back(1e3 * p.solve_time_s);
         it.push_back(p.iterations);
         kkt.push_back(p.kkt_error);

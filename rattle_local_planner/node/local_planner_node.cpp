@@ -12,11 +12,13 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <nav_msgs/Odometry.h>
 #include <rattle/EllipsoidObstacleArray.h>
 #include <rattle/LocalPlanInfo.h>
 #include <rattle/ParameterEstimate.h>
 #include <rattle/Trajectory.h>
+#include <rattle/TubeStatus.h>
 #include <ros/ros.h>
 #include <string>
 #include <thread>
@@ -37,6 +39,7 @@ using local_planner::LocalPlanner;
 using local_planner::LocalPlannerSettings;
 using local_planner::PlanRequest;
 using local_planner::ReferenceTrajectory;
+using model::Vec3;
 
 constexpr const char* kNodeName = "local_planner";
 constexpr const char* kInfoTopic = names::kLocalPlanInfo;
@@ -58,23 +61,26 @@ struct Snapshot {
   model::Theta theta{model::Theta::Zero()};
   model::Mat4 covariance{model::Mat4::Identity()};
   model::World world;
+  std::optional<Vec3> force_max_world;  ///< the tube's executable limit, if its status is fresh
 };
 
 class LocalPlannerNode {
  public:
   LocalPlannerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
-      : settings_(msgs::loadOrDie<LocalPlannerSettings>(kNodeName, [&] {
-          return LocalPlannerSettings::load(msgs::requireStringParam(pnh, "config"));
-        })),
-        scenario_(msgs::loadOrDie<model::Scenario>(kNodeName, [&] {
+      : scenario_(msgs::loadOrDie<model::Scenario>(kNodeName, [&] {
           return model::Scenario::load(msgs::requireStringParam(pnh, "scenario"));
+        })),
+        // Force and torque limits come from the scenario's robot file (docs/limits.md).
+        settings_(msgs::loadOrDie<LocalPlannerSettings>(kNodeName, [&] {
+          return LocalPlannerSettings::load(msgs::requireStringParam(pnh, "config"), scenario_.robot);
         })),
         planner_(settings_),
         status_(nh, kNodeName) {
     pnh.param("replan_period", replan_period_s_, 12.0);
     pnh.param("max_state_age", max_state_age_s_, 1.0);
-    if (!(replan_period_s_ > 0.0) || !(max_state_age_s_ > 0.0)) {
-      ROS_FATAL("%s: ~replan_period and ~max_state_age must be positive", kNodeName);
+    pnh.param("tube_status_timeout", tube_status_timeout_s_, 1.0);
+    if (!(replan_period_s_ > 0.0) || !(max_state_age_s_ > 0.0) || !(tube_status_timeout_s_ > 0.0)) {
+      ROS_FATAL("%s: ~replan_period, ~max_state_age and ~tube_status_timeout must be positive", kNodeName);
       ros::shutdown();
       std::exit(2);
     }
@@ -93,6 +99,7 @@ class LocalPlannerNode {
     estimate_sub_ = nh.subscribe(names::kEstimate, 5, &LocalPlannerNode::onEstimate, this);
     odom_sub_ = nh.subscribe(names::kOdom, 20, &LocalPlannerNode::onOdom, this);
     obstacles_sub_ = nh.subscribe(names::kObstacles, 2, &LocalPlannerNode::onObstacles, this);
+    tube_sub_ = nh.subscribe(names::kTubeStatus, 2, &LocalPlannerNode::onTubeStatus, this);
     replan_timer_ = nh.createTimer(ros::Duration(replan_period_s_), [this](const ros::TimerEvent&) { request("period"); });
     ROS_INFO("%s: %s; replan every %.1f s (solves on a worker thread)", kNodeName, settings_.summary().c_str(),
              replan_period_s_);
@@ -145,6 +152,22 @@ class LocalPlannerNode {
     theta_ = th;
     covariance_ = P;
     have_estimate_ = true;
+  }
+
+  // What the tube can execute now: its nominal input box F_max - h_Z(K) per world axis.
+  void onTubeStatus(const rattle::TubeStatus& m) {
+    if (m.status != rattle::TubeStatus::OK && m.status != rattle::TubeStatus::REDUCED_COVERAGE &&
+        m.status != rattle::TubeStatus::QP_NOT_OPTIMAL) {
+      return;  // no certified tube: the last usable limit ages out
+    }
+    const Vec3 f(m.tightened_force_max[0], m.tightened_force_max[1], m.tightened_force_max[2]);
+    std::lock_guard<std::mutex> lk(mu_);
+    if (!f.allFinite() || !(f.array() > 0.0).all()) {
+      return rejects_.reject("tube status", "tightened force limit not positive and finite");
+    }
+    tube_force_max_world_ = f;
+    tube_stamp_ = m.header.stamp.isZero() ? ros::Time::now() : m.header.stamp;
+    have_tube_ = true;
   }
 
   void onObstacles(const rattle::EllipsoidObstacleArray& m) {
@@ -243,6 +266,7 @@ class LocalPlannerNode {
       req.covariance = snap.covariance;
       req.reference = &ref;
       req.world = snap.world;
+      req.force_max_world = snap.force_max_world;
       LocalPlan plan;
       try {
         plan = planner_.plan(req);
@@ -267,9 +291,11 @@ class LocalPlannerNode {
         ROS_WARN("%s: plan (%s) failed: %s (%s); publishing the global plan segment as fallback", kNodeName,
                  snap.why.c_str(), toString(plan.status), plan.message.c_str());
       } else {
-        ROS_INFO("%s: plan (%s) %s in %.0f ms, %d iterations, diag F = [%.3g %.3g %.3g %.3g]", kNodeName,
-                 snap.why.c_str(), toString(plan.status), 1e3 * compute_s, plan.iterations, plan.fisher_diag(0),
-                 plan.fisher_diag(1), plan.fisher_diag(2), plan.fisher_diag(3));
+        ROS_INFO("%s: plan (%s) %s in %.0f ms, %d iterations, diag F = [%.3g %.3g %.3g %.3g], world force <= "
+                 "[%.4f %.4f %.4f] N (%s)", kNodeName, snap.why.c_str(), toString(plan.status), 1e3 * compute_s,
+                 plan.iterations, plan.fisher_diag(0), plan.fisher_diag(1), plan.fisher_diag(2), plan.fisher_diag(3),
+                 plan.force_max_world(0), plan.force_max_world(1), plan.force_max_world(2),
+                 snap.force_max_world ? "tube status" : "no tube status: robot default");
       }
       last_level_ = ok ? rattle::NodeStatus::OK : rattle::NodeStatus::WARN;
       status_.publish(timer_, last_level_, ok ? "planning" : "fallback", ok ? "" : toString(plan.status), n_rejected);
@@ -293,6 +319,10 @@ class LocalPlannerNode {
     s->theta = theta_;
     s->covariance = covariance_;
     s->world = world_;
+    s->force_max_world.reset();
+    if (have_tube_ && (ros::Time::now() - tube_stamp_).toSec() <= tube_status_timeout_s_) {
+      s->force_max_world = tube_force_max_world_;
+    }
     return "";
   }
 
@@ -400,15 +430,16 @@ class LocalPlannerNode {
     return arr;
   }
 
-  // Fixed after construction.
-  LocalPlannerSettings settings_;
+  // Fixed after construction (scenario_ first: settings_ takes the robot's limits from it).
   model::Scenario scenario_;
+  LocalPlannerSettings settings_;
+  double tube_status_timeout_s_{1.0};
   double replan_period_s_{12.0};
   double max_state_age_s_{1.0};
   double slowdown_{1.0};
   std::string world_frame_;
   ros::Publisher plan_pub_, info_pub_, marker_pub_;
-  ros::Subscriber global_sub_, estimate_sub_, odom_sub_, obstacles_sub_;
+  ros::Subscriber global_sub_, estimate_sub_, odom_sub_, obstacles_sub_, tube_sub_;
   ros::Timer replan_timer_;
 
   // Worker thread only (and the constructor, before the worker starts).
@@ -432,6 +463,9 @@ class LocalPlannerNode {
   model::Theta theta_{model::Theta::Zero()};
   model::Mat4 covariance_{model::Mat4::Identity()};
   bool have_estimate_{false};
+  Vec3 tube_force_max_world_{Vec3::Zero()};
+  ros::Time tube_stamp_;
+  bool have_tube_{false};
   std::shared_ptr<const GlobalPlan> global_;
 
   std::thread worker_;  // last: started in the constructor body, joined by stop()

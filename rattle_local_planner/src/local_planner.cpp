@@ -11,6 +11,7 @@
 #include "rattle/local_planner/covar_weight.h"
 #include "rattle/local_planner/planner_nlp.h"
 #include "rattle/local_planner/stage_model.h"
+#include "rattle/model/limits.h"
 #include "rattle/model/rigid_body.h"
 
 namespace rattle {
@@ -221,6 +222,9 @@ std::string LocalPlanner::validate(const PlanRequest& req) const {
   if (req.override_gamma && (!req.gamma.allFinite() || (req.gamma.array() < 0.0).any())) {
     return "Gamma override must be finite and non-negative";
   }
+  if (req.force_max_world && (!req.force_max_world->allFinite() || !(req.force_max_world->array() > 0.0).all())) {
+    return "executable world force limit must be positive and finite";
+  }
   return "";
 }
 
@@ -237,6 +241,20 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
   const int N = settings_.horizon_steps;
   const double dt = settings_.dt_s;
   out.gamma = gammaFor(req);
+  // What the tube can execute, never more than the untightened box of the robot's body limits.
+  const Vec3 f_world_default = settings_.defaultForceMaxWorld();
+  out.force_max_world = req.force_max_world ? req.force_max_world->cwiseMin(f_world_default) : f_world_default;
+  const bool world_limited = settings_.world_force_constraint != WorldForceConstraint::kNone;
+  // Largest force norm the plan can ask at any attitude, and the acceleration available in every direction.
+  const double f_norm_max =
+      world_limited ? std::min(settings_.force_max_body.norm(),
+                               settings_.world_force_constraint == WorldForceConstraint::kBall
+                                   ? model::forceBallRadius(out.force_max_world)
+                                   : out.force_max_world.norm())
+                    : settings_.force_max_body.norm();
+  const double f_ball =
+      world_limited ? std::min(settings_.force_max_body.minCoeff(), model::forceBallRadius(out.force_max_world))
+                    : settings_.force_max_body.minCoeff();
 
   // ---- problem data
   NlpProblem p;
@@ -275,7 +293,7 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
   }
   double margin = settings_.obstacle_margin_m;
   if (settings_.inter_sample_margin) {
-    margin += 0.5 * dt * (settings_.velocity_max_world.norm() + 0.5 * dt * settings_.force_max_body.norm() / req.theta_hat(0));
+    margin += 0.5 * dt * (settings_.velocity_max_world.norm() + 0.5 * dt * f_norm_max / req.theta_hat(0));
   }
   p.clearance = req.world.robot_radius + margin;
   out.required_clearance_m = margin;
@@ -286,9 +304,9 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
   {  // The plan starts at x0 as it is (tracking error, noise): where x0 is inside the obstacle margin
      // or the bounds, or heads out faster than it can brake, node k gets what braking and then an
      // escape along the outward normal reach by t_k (escapeDistance), rising to the full clearance
-     // and bounds. The body force box contains the ball of radius min |F_max|, so that acceleration
-     // is available in every direction at any attitude.
-    const double a_ball = settings_.force_max_body.minCoeff() / req.theta_hat(0);
+     // and bounds. The body box and the executable world box both contain the ball of radius
+     // f_ball, so that acceleration is available in every direction at any attitude.
+    const double a_ball = f_ball / req.theta_hat(0);
     EscapeModel escape;
     escape.brake_accel_mps2 = kBrakeAuthority * a_ball;
     escape.escape_accel_mps2 = kEscapeAuthority * a_ball;
@@ -312,6 +330,21 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
   p.omega_scale = settings_.omega_max_body;
   p.force_max = settings_.force_max_body;
   p.torque_max = settings_.torque_max_body;
+  p.force_constraint = settings_.world_force_constraint;
+  p.force_max_world = out.force_max_world;
+  // Scales a guessed body force at attitude x into the executable world limit (cold guesses only).
+  auto intoWorldLimit = [&p](const State& x, Input* u) {
+    Vec3 f = u->head<3>();
+    if (p.force_constraint == WorldForceConstraint::kWorldBox) {
+      const Vec3 fw = model::quatFromState(x).normalized() * f;
+      const double ratio = (fw.cwiseAbs().array() / p.force_max_world.array()).maxCoeff();
+      if (ratio > 1.0) f /= ratio;
+    } else if (p.force_constraint == WorldForceConstraint::kBall) {
+      const double rad = model::forceBallRadius(p.force_max_world);
+      if (f.norm() > rad) f *= rad / f.norm();
+    }
+    u->head<3>() = f;
+  };
 
   const int nobs = static_cast<int>(p.obstacles.size());
   const int B = PlannerNlp::kBlock;
@@ -371,6 +404,7 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
           uk.head<3>() = (uk.head<3>() + sgn * force_amp * dir).cwiseMax(-p.force_max).cwiseMin(p.force_max);
           uk.tail<3>() = (uk.tail<3>() + ph * torque_amp * Vec3::Ones()).cwiseMax(-p.torque_max).cwiseMin(p.torque_max);
         }
+        intoWorldLimit(xk, &uk);
       }
       w.segment<6>(nlp->blockIndex(k) + PlannerNlp::kU) = uk;
       xk = model::rk4Step(xk, uk, p.theta, dt);
@@ -407,7 +441,7 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
     // Cold start: choose the excitation by coordinate search on the merit (about 80 roll-outs,
     // 3 ms). Measured on the bench's 12 cold starts: 38 iterations median and 66 at most, against
     // 64 and 363 from the bare tracking guess.
-    const double fm = p.force_max.minCoeff(), tm = p.torque_max.minCoeff();
+    const double fm = f_ball, tm = p.torque_max.minCoeff();
     double bf = 0.0, bt = 0.0, bp = 2.4;
     bool be = false;
     double best = roll(0.0, 0.0, bp, be);
@@ -445,6 +479,10 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
       nlp->start_zu.segment(nlp->blockIndex(k), B) = warm_->zu.segment(nlp->blockIndex(k + shift), B);
       constexpr int R = PlannerNlp::kRowsPerStage;
       if (k + shift < N) nlp->start_lambda.segment(R * k, R) = warm_->lambda.segment(R * (k + shift), R);
+      const int RF = PlannerNlp::forceRowsPerStage(p.force_constraint);
+      if (k + shift < N && RF > 0 && warm_->lambda.size() == m) {
+        nlp->start_lambda.segment(nlp->forceRow(k), RF) = warm_->lambda.segment(nlp->forceRow(k + shift), RF);
+      }
       if (k >= 1) {
         for (int j = 0; j < nobs; ++j) {
           nlp->start_zl.segment<3>(nlp->normalIndex(k, j)) = warm_->zl.segment<3>(nlp->normalIndex(k + shift, j));

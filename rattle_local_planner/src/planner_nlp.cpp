@@ -33,12 +33,23 @@ void sensitivityStep(const double* block, const double* inertia, double dt, Dual
   rk4Sensitivity(z, tau, inertia, dt, out);
 }
 
+// World force of stage block `block`: variables q (block 6..9) then F (block 22..24).
+template <bool kSecond>
+void worldForceStep(const double* block, Dual<7, kSecond>* out) {
+  using D = Dual<7, kSecond>;
+  D q[4], f[3];
+  for (int i = 0; i < 4; ++i) q[i] = D::variable(block[6 + i], i);
+  for (int i = 0; i < 3; ++i) f[i] = D::variable(block[PlannerNlp::kU + i], 4 + i);
+  worldForce(q, f, out);
+}
+constexpr int kWorldForceMap[7] = {6, 7, 8, 9, 22, 23, 24};
+
 }  // namespace
 
 PlannerNlp::PlannerNlp(const NlpProblem& p) : p_(p) {
   nobs_ = static_cast<int>(p_.obstacles.size());
   n_ = (p_.N + 1) * kBlock + kNf + 3 * p_.N * nobs_;
-  m_ = kRowsPerStage * p_.N + kNf + 2 * p_.N * nobs_;
+  m_ = kRowsPerStage * p_.N + kNf + 2 * p_.N * nobs_ + forceRowsPerStage(p_.force_constraint) * p_.N;
   nnz_jac_ = jacobian(nullptr, nullptr, nullptr, nullptr);
   nnz_h_ = hessian(nullptr, 0.0, nullptr, nullptr, nullptr, nullptr);
   scratch_c_.resize(static_cast<size_t>(m_));
@@ -50,7 +61,7 @@ PlannerNlp::PlannerNlp(const NlpProblem& p) : p_(p) {
 }
 
 bool PlannerNlp::sameLayout(const NlpProblem& p) const {
-  return p.N == p_.N && static_cast<int>(p.obstacles.size()) == nobs_;
+  return p.N == p_.N && static_cast<int>(p.obstacles.size()) == nobs_ && p.force_constraint == p_.force_constraint;
 }
 
 void PlannerNlp::setProblem(const NlpProblem& p) {
@@ -152,6 +163,17 @@ void PlannerNlp::constraints(const double* w, double* c) const {
       c[row + 1] = n.squaredNorm();
     }
   }
+  if (p_.force_constraint == WorldForceConstraint::kWorldBox) {
+    for (int k = 0; k < p_.N; ++k) {
+      const double* blk = w + blockIndex(k);
+      worldForce(blk + 6, blk + kU, c + forceRow(k));
+    }
+  } else if (p_.force_constraint == WorldForceConstraint::kBall) {
+    for (int k = 0; k < p_.N; ++k) {
+      const double* u = w + blockIndex(k) + kU;
+      c[forceRow(k)] = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+    }
+  }
 }
 
 int PlannerNlp::jacobian(const double* w, int* rows, int* cols, double* values) const {
@@ -238,6 +260,20 @@ int PlannerNlp::jacobian(const double* w, int* rows, int* cols, double* values) 
       for (int i = 0; i < 3; ++i) put(row + 1, ni + i, 2.0 * n(i));
     }
   }
+  if (p_.force_constraint == WorldForceConstraint::kWorldBox) {
+    Dual<7, false> fw[3];
+    for (int k = 0; k < p_.N; ++k) {
+      const int b = blockIndex(k);
+      if (values != nullptr) worldForceStep<false>(w + b, fw);
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 7; ++j) put(forceRow(k) + i, b + kWorldForceMap[j], values ? fw[i].g(j) : 0.0);
+    }
+  } else if (p_.force_constraint == WorldForceConstraint::kBall) {
+    for (int k = 0; k < p_.N; ++k) {
+      const int b = blockIndex(k);
+      for (int j = 0; j < 3; ++j) put(forceRow(k), b + kU + j, values ? 2.0 * w[b + kU + j] : 0.0);
+    }
+  }
   return idx;
 }
 
@@ -304,6 +340,17 @@ int PlannerNlp::hessian(const double* w, double sigma, const double* lambda, int
         // Mass information definition.
         const double cm = -lambda[fisherRow()] / p_.fisher_scale(0) * 2.0 * p_.fisher_model.c_mass;
         for (int i = 0; i < 3; ++i) H(kU + i, kU + i) += cm;
+        // Executable world force rows (inside the block's (q, F) entries, already in the structure).
+        if (p_.force_constraint == WorldForceConstraint::kWorldBox) {
+          Dual<7, true> fw[3];
+          worldForceStep<true>(w + b, fw);
+          const double* lf = lambda + forceRow(k);
+          const Eigen::Matrix<double, 7, 7> Hf = lf[0] * fw[0].h + lf[1] * fw[1].h + lf[2] * fw[2].h;
+          for (int a = 0; a < 7; ++a)
+            for (int c = 0; c < 7; ++c) H(kWorldForceMap[a], kWorldForceMap[c]) += Hf(a, c);
+        } else if (p_.force_constraint == WorldForceConstraint::kBall) {
+          for (int i = 0; i < 3; ++i) H(kU + i, kU + i) += 2.0 * lambda[forceRow(k)];
+        }
       }
       if (k >= 1) {
         for (int q = 1; q < kNf; ++q) {
@@ -404,12 +451,26 @@ void PlannerNlp::constraintBounds(double* lo, double* hi) const {
   const int rowO = fisherRow() + kNf;  // dynamics, sensitivities and the Fisher definition: equalities
   std::fill(lo, lo + rowO, 0.0);
   std::fill(hi, hi + rowO, 0.0);
-  for (int r = rowO; r < m_; r += 2) {
+  const int rowF = forceRow(0);
+  for (int r = rowO; r < rowF; r += 2) {
     const int k = 1 + (r - rowO) / (2 * nobs_);  // rows ordered as obstacleRow(k, j)
     lo[r] = p_.clearance_per_node.empty() ? p_.clearance : p_.clearance_per_node[static_cast<size_t>(k)];
     hi[r] = kInf;
     lo[r + 1] = -kInf;
     hi[r + 1] = 1.0;
+  }
+  for (int k = 0; k < p_.N; ++k) {
+    const int r = forceRow(k);
+    if (p_.force_constraint == WorldForceConstraint::kWorldBox) {
+      for (int i = 0; i < 3; ++i) {
+        lo[r + i] = -p_.force_max_world(i);
+        hi[r + i] = p_.force_max_world(i);
+      }
+    } else if (p_.force_constraint == WorldForceConstraint::kBall) {
+      const double rad = p_.force_max_world.minCoeff();
+      lo[r] = -kInf;
+      hi[r] = rad * rad;
+    }
   }
 }
 
@@ -453,6 +514,15 @@ bool PlannerNlp::get_scaling_parameters(Ipopt::Number& obj_scaling, bool& use_x_
     const int bn = blockIndex(k + 1);
     const int row = kRowsPerStage * k;
     for (int i = 0; i < 22; ++i) g_scaling[row + i] = x_scaling[bn + i];
+  }
+  // World force rows in units of their limit (like the force variables in units of theirs).
+  for (int k = 0; k < p_.N; ++k) {
+    if (p_.force_constraint == WorldForceConstraint::kWorldBox) {
+      for (int i = 0; i < 3; ++i) g_scaling[forceRow(k) + i] = 1.0 / p_.force_max_world(i);
+    } else if (p_.force_constraint == WorldForceConstraint::kBall) {
+      const double rad = p_.force_max_world.minCoeff();
+      g_scaling[forceRow(k)] = 1.0 / (rad * rad);
+    }
   }
   (void)n;
   return true;

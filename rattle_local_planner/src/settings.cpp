@@ -3,6 +3,7 @@
 #include <sstream>
 
 #include "rattle/model/config.h"
+#include "rattle/model/limits.h"
 
 namespace rattle {
 namespace local_planner {
@@ -25,7 +26,26 @@ CovarWeightSettings::Mode parseMode(const std::string& s) {
 
 }  // namespace
 
-LocalPlannerSettings LocalPlannerSettings::load(const std::string& file) {
+const char* toString(WorldForceConstraint c) {
+  switch (c) {
+    case WorldForceConstraint::kNone:
+      return "none";
+    case WorldForceConstraint::kWorldBox:
+      return "world_box";
+    case WorldForceConstraint::kBall:
+      return "ball";
+  }
+  return "unknown";
+}
+
+void LocalPlannerSettings::applyRobot(const model::RobotDescription& robot) {
+  force_max_body = robot.planning_force_max;
+  torque_max_body = torque_fraction * robot.planning_torque_max;
+}
+
+Vec3 LocalPlannerSettings::defaultForceMaxWorld() const { return model::inscribedWorldForceBox(force_max_body); }
+
+LocalPlannerSettings LocalPlannerSettings::load(const std::string& file, const model::RobotDescription& robot) {
   const ConfigNode root = ConfigNode::loadFile(file);
   LocalPlannerSettings s;
 
@@ -44,8 +64,18 @@ LocalPlannerSettings LocalPlannerSettings::load(const std::string& file) {
   s.terminal_scale = w.getNonNegative("terminal_scale");
 
   const ConfigNode l = root["limits"];
-  s.force_max_body = l.getPositiveVector("force_max_body", 3);
-  s.torque_max_body = l.getPositiveVector("torque_max_body", 3);
+  for (const char* removed : {"force_max_body", "torque_max_body"}) {
+    if (l.has(removed)) {
+      l.fail(removed, "no such field: force and torque limits come from the robot file (limits.planning_force_max, "
+                      "planning_torque_max); this file keeps only limits.torque_fraction and world_force_constraint");
+    }
+  }
+  s.torque_fraction = l.getPositive("torque_fraction");
+  if (s.torque_fraction > 1.0) l.fail("torque_fraction", "a number in (0, 1]", std::to_string(s.torque_fraction));
+  const std::string wfc = l.getEnum("world_force_constraint", {"world_box", "ball", "none"});
+  s.world_force_constraint = wfc == "world_box" ? WorldForceConstraint::kWorldBox
+                             : wfc == "ball"    ? WorldForceConstraint::kBall
+                                                : WorldForceConstraint::kNone;
   s.velocity_max_world = l.getPositiveVector("velocity_max_world", 3);
   s.omega_max_body = l.getPositiveVector("omega_max_body", 3);
 
@@ -80,13 +110,15 @@ LocalPlannerSettings LocalPlannerSettings::load(const std::string& file) {
   s.warm_start = so.getBool("warm_start");
   s.print_level = so.getInt("print_level");
   if (s.print_level < 0 || s.print_level > 12) so.fail("print_level", "an integer in [0, 12]");
+  s.applyRobot(robot);
   return s;
 }
 
 std::string LocalPlannerSettings::summary() const {
   std::ostringstream o;
   o << "local planner: N=" << horizon_steps << " dt=" << dt_s << " s, |F|<=" << force_max_body.transpose()
-    << " N, |tau|<=" << torque_max_body.transpose() << " N m, Fisher "
+    << " N (body), world force " << toString(world_force_constraint) << ", |tau|<=" << torque_max_body.transpose()
+    << " N m, Fisher "
     << (fisher_variant == FisherVariant::kPriorAware ? "prior-aware" : "plain") << ", weighting "
     << (weighting.mode == CovarWeightSettings::Mode::kNone
             ? "none"

@@ -60,7 +60,8 @@ TEST(CovarWeight, NoneAndFixedModes) {
 }
 
 TEST(Settings, LoadsTheShippedFileWithFlightDefaults) {
-  const auto s = LocalPlannerSettings::load(std::string(RATTLE_SOURCE_DIR) + "/config/local_planner.yaml");
+  const auto s = LocalPlannerSettings::load(std::string(RATTLE_SOURCE_DIR) + "/config/local_planner.yaml",
+                                            rattle::model::RobotDescription::load(std::string(RATTLE_SOURCE_DIR) + "/config/astrobee.yaml"));
   EXPECT_EQ(s.horizon_steps, 40);
   EXPECT_DOUBLE_EQ(s.dt_s, 0.3);
   EXPECT_DOUBLE_EQ(s.weighting.alpha, 2.2);
@@ -78,7 +79,7 @@ TEST(Settings, BadValueNamesFileAndField) {
     std::ofstream(file) << root;
   }
   try {
-    LocalPlannerSettings::load(file);
+    LocalPlannerSettings::load(file, rattle::model::RobotDescription());
     FAIL() << "expected ConfigError";
   } catch (const rattle::model::ConfigError& e) {
     EXPECT_EQ(e.file(), file);

@@ -271,3 +271,73 @@ TEST_P(NlpDerivativeTest, LagrangianHessian) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, NlpDerivativeTest, ::testing::Values(11u, 12u, 13u));
+
+// The executable world force rows (R(q_k) F_k per world axis, or |F_k|^2): values against the
+// model's rotation, then the whole Jacobian and Lagrangian Hessian against finite differences.
+class WorldForceDerivativeTest : public ::testing::TestWithParam<WorldForceConstraint> {};
+
+TEST_P(WorldForceDerivativeTest, RowsJacobianAndHessian) {
+  Rng rng(21);
+  NlpProblem p = smallProblem(rng, (Theta() << 50, 20, 20, 20).finished(), FisherVariant::kPriorAware);
+  p.force_constraint = GetParam();
+  p.force_max_world = Vec3(0.07, 0.065, 0.072);
+  PlannerNlp nlp(p);
+  const int rows = PlannerNlp::forceRowsPerStage(GetParam());
+  ASSERT_EQ(nlp.numConstraints(), PlannerNlp(smallProblem(rng, Theta::Zero(), FisherVariant::kPriorAware)).numConstraints() +
+                                      rows * p.N);
+  Eigen::VectorXd w = randomPoint(nlp, rng);
+  // Slightly non-unit quaternions, as an iterate has: the rows must still be exact.
+  for (int k = 0; k <= p.N; ++k) w.segment<4>(nlp.blockIndex(k) + 6) *= 1.0 + 0.01 * k;
+  Eigen::VectorXd c(nlp.numConstraints());
+  nlp.constraints(w.data(), c.data());
+  std::vector<double> lo(nlp.numConstraints()), hi(nlp.numConstraints());
+  nlp.constraintBounds(lo.data(), hi.data());
+  for (int k = 0; k < p.N; ++k) {
+    const int b = nlp.blockIndex(k);
+    const Vec3 f = w.segment<3>(b + PlannerNlp::kU);
+    if (GetParam() == WorldForceConstraint::kWorldBox) {
+      const Vec3 expect = model::rotate(w.segment<4>(b + 6), f);
+      for (int i = 0; i < 3; ++i) {
+        EXPECT_NEAR(c(nlp.forceRow(k) + i), expect(i), 1e-15);
+        EXPECT_DOUBLE_EQ(hi[static_cast<size_t>(nlp.forceRow(k) + i)], p.force_max_world(i));
+        EXPECT_DOUBLE_EQ(lo[static_cast<size_t>(nlp.forceRow(k) + i)], -p.force_max_world(i));
+      }
+    } else {
+      EXPECT_NEAR(c(nlp.forceRow(k)), f.squaredNorm(), 1e-15);
+      EXPECT_DOUBLE_EQ(hi[static_cast<size_t>(nlp.forceRow(k))], 0.065 * 0.065);
+    }
+  }
+  const Eigen::MatrixXd J = denseJacobian(nlp, w);
+  Eigen::VectorXd cp(nlp.numConstraints()), cm(nlp.numConstraints());
+  const Eigen::VectorXd lambda = Eigen::VectorXd::Random(nlp.numConstraints());
+  const int nnz = nlp.hessian(nullptr, 0.0, nullptr, nullptr, nullptr, nullptr);
+  std::vector<int> hr(nnz), hc(nnz);
+  std::vector<double> hv(nnz);
+  nlp.hessian(nullptr, 0.0, nullptr, hr.data(), hc.data(), nullptr);
+  nlp.hessian(w.data(), 0.0, lambda.data(), nullptr, nullptr, hv.data());
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(nlp.numVariables(), nlp.numVariables());
+  for (int i = 0; i < nnz; ++i) {
+    H(hr[i], hc[i]) += hv[i];
+    if (hr[i] != hc[i]) H(hc[i], hr[i]) += hv[i];
+  }
+  for (int i = 0; i < nlp.numVariables(); ++i) {
+    Eigen::VectorXd wp = w, wm = w;
+    const double h = step(w(i));
+    wp(i) += h;
+    wm(i) -= h;
+    nlp.constraints(wp.data(), cp.data());
+    nlp.constraints(wm.data(), cm.data());
+    const Eigen::VectorXd num = (cp - cm) / (2 * h);
+    for (int r = nlp.forceRow(0); r < nlp.numConstraints(); ++r) {
+      EXPECT_NEAR(J(r, i), num(r), 1e-7 * std::max(1.0, std::abs(num(r)))) << "row " << r << " col " << i;
+    }
+    // Hessian of lambda^T c alone (sigma = 0), all rows included.
+    const Eigen::VectorXd col = (denseJacobian(nlp, wp).transpose() * lambda - denseJacobian(nlp, wm).transpose() * lambda) / (2 * h);
+    for (int j = 0; j < nlp.numVariables(); ++j) {
+      EXPECT_NEAR(H(j, i), col(j), 1e-5 * std::max(1.0, std::abs(col(j)))) << "entry " << j << ", " << i;
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Constraints, WorldForceDerivativeTest,
+                         ::testing::Values(WorldForceConstraint::kWorldBox, WorldForceConstraint::kBall));

@@ -21,7 +21,8 @@ namespace {
 class IssPlannerTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    settings = LocalPlannerSettings::load(iss::sourcePath("config/local_planner.yaml"));
+    settings = LocalPlannerSettings::load(iss::sourcePath("config/local_planner.yaml"),
+                                         model::RobotDescription::load(iss::sourcePath("config/astrobee.yaml")));
     // Results must not depend on this machine's speed: the budget here is iterations, not time.
     settings.wall_time_budget_s = 120.0;
     scenario = model::Scenario::load(iss::sourcePath("config/scenarios/iss_two_walls.yaml"));

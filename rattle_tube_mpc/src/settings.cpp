@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "rattle/model/config.h"
+#include "rattle/model/limits.h"
 #include "rattle/tube_mpc/box_qp.h"
 
 namespace rattle {
@@ -82,7 +83,7 @@ std::string TubeMpcSettings::summary() const {
 
 model::Vec3 worldForceLimit(const TubeMpcSettings& s, const model::Vec3& f_max_body) {
   if (s.world_force_limit == WorldForceLimit::kBodyBox) return f_max_body;
-  return model::Vec3::Constant(f_max_body.minCoeff() / std::sqrt(3.0));
+  return model::inscribedWorldForceBox(f_max_body);
 }
 
 }  // namespace tube_mpc

@@ -59,9 +59,13 @@ struct PlanResult {
 /// Not thread-safe: one request at a time.
 class GlobalPlanner {
  public:
+  /// Throws std::invalid_argument when settings.primitive_forces_world is empty (set it with
+  /// GlobalPlannerSettings::setPrimitiveForce from the derived limit, docs/limits.md).
   explicit GlobalPlanner(const GlobalPlannerSettings& settings);
   ~GlobalPlanner();
 
+  /// Replaces the primitives by zero and +-force_N per world axis (rebuilds the problem).
+  void setPrimitiveForce(double force_N);
   /// Sets bounds, obstacles and robot radius. Every obstacle must be valid() (validate input first).
   void setWorld(const model::World& world);
   const model::World& world() const { return world_; }

@@ -42,6 +42,13 @@ class ReplanManager {
   /// Mass estimate (kg) for the next plans. Rejects non-finite or out-of-range values.
   bool setMass(double mass_kg, std::string* why);
 
+  /// Primitive force magnitude (N) for the next plans, derived by the caller with
+  /// model::primitiveForceMagnitude from the tube's executable limit (docs/limits.md); applied at
+  /// the next (re)plan. Rejects non-positive or non-finite values.
+  bool setPrimitiveForce(double force_N, std::string* why);
+  /// Magnitude the next plan will use (N).
+  double primitiveForce() const { return primitive_force_N_; }
+
   /// Replaces the whole obstacle set; replans when the unflown plan now collides.
   ReplanEvent setObstacles(const std::vector<model::Ellipsoid>& obstacles, double now_s);
   /// Adds obstacles (an existing id is replaced); replans when the unflown plan now collides.
@@ -70,6 +77,7 @@ class ReplanManager {
   static std::string validateObstacles(const std::vector<model::Ellipsoid>& obstacles);
 
   GlobalPlanner planner_;
+  double primitive_force_N_{0.0};
   Plan plan_;
   double plan_start_s_{0.0};
   unsigned int plan_id_{0};

@@ -34,8 +34,12 @@ struct GlobalPlannerSettings {
   bool return_approximate{true};      ///< on timeout return the branch nearest the goal (status approximate)
   double improve_time_s{0.0};         ///< anytime improvement after the first solution (0 = off)
 
-  // --- motion primitives U_mp ---
-  std::vector<Vec3> primitive_forces_world;  ///< N; default: zero and +-0.1 N on each axis
+  // --- motion primitives U_mp: zero and +-F on each world axis ---
+  /// Share of the tube's executable world force a primitive may use, (0, 1]; F itself is derived
+  /// by model::primitiveForceMagnitude from the tube's tightened limit at planning time (see
+  /// rattle_model/include/rattle/model/limits.h and docs/limits.md) and set with setPrimitiveForce.
+  double primitive_force_fraction{0.8};
+  std::vector<Vec3> primitive_forces_world;  ///< N; empty until setPrimitiveForce (the planner requires it)
   double primitive_duration_s{2.0};          ///< each primitive is held this long
 
   // --- metric d = sqrt(wp^2 |dp|^2 + wv^2 |dv|^2) used for nearest neighbours and steering ---
@@ -75,8 +79,11 @@ struct GlobalPlannerSettings {
 
   /// Loads and validates; throws model::ConfigError naming the file and field.
   static GlobalPlannerSettings load(const std::string& file);
-  /// Default primitive set of the flight code: zero and +-force on each world axis.
+  /// Primitive set of the flight code's shape: zero and +-force on each world axis.
   static std::vector<Vec3> axisPrimitives(double force_N);
+  /// Sets primitive_forces_world = axisPrimitives(force_N); throws std::invalid_argument unless
+  /// force_N is positive and finite.
+  void setPrimitiveForce(double force_N);
   /// One line per field, for the log at start-up.
   std::string describe() const;
 };

@@ -13,6 +13,7 @@
 /// per planning thread. Allocation happens per solve (problem set-up), not per Ipopt iteration.
 #include <atomic>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -51,6 +52,11 @@ struct PlanRequest {
   model::World world;                     ///< bounds, obstacles, robot radius
   bool override_gamma{false};             ///< use `gamma` instead of CovarWeight (comparison runs)
   Theta gamma{Theta::Zero()};
+  /// World force the tube MPC can execute at the current estimate, N per world axis: its nominal
+  /// input box F_max - h_Z(K) (rattle/TubeStatus.tightened_force_max). The plan's world force
+  /// R(q_k) F_k stays inside it (settings.world_force_constraint). Unset: no tube status yet, the
+  /// planner uses settings.defaultForceMaxWorld() (the tube's untightened box for the robot).
+  std::optional<Vec3> force_max_world;
 };
 
 struct LocalPlan {
@@ -61,6 +67,7 @@ struct LocalPlan {
   std::vector<State> x;   ///< N+1 states
   std::vector<Input> u;   ///< N inputs, u_k held on [t_k, t_k+1)
   Theta gamma{Theta::Zero()};        ///< Gamma used
+  Vec3 force_max_world{Vec3::Zero()};  ///< world force limit the plan kept (N per world axis)
   Theta fisher_diag{Theta::Zero()};  ///< diag(F) of the plan
   Theta predicted_variance{Theta::Zero()};  ///< diag((P^-1 + F)^-1)
   double objective{0.0};

@@ -9,7 +9,9 @@
 /// Constraints: per stage k < N the dynamics x_{k+1} - rk4Step(x_k, u_k) = 0 (13) and the
 /// sensitivity recursion S_{k+1} - Psi(omega_k, tau_k, S_k) = 0 (9); then the Fisher definition
 /// f - sum_k dF_k(u_k, S_{k+1}) / s = 0 (7 rows, one dense border); per (k, j) the separation
-/// n^T (r_k - c) - sqrt(n^T Q n + eps^2) >= rho and |n|^2 <= 1.
+/// n^T (r_k - c) - sqrt(n^T Q n + eps^2) >= rho and |n|^2 <= 1; last, per stage k < N, the
+/// executable world force: R(q_k) F_k inside the box force_max_world (3 rows, kWorldBox) or
+/// |F_k|^2 <= min(force_max_world)^2 (1 row, kBall), none for kNone.
 /// The Fisher total is one border of 7 variables and 7 rows rather than 7 running sums carried in
 /// every stage: the stage coupling (what the sparse factorisation has to eliminate per stage) is
 /// then 22 states instead of 29, which measured about halves the factorisation time.
@@ -20,6 +22,7 @@
 #include <coin/IpTNLP.hpp>
 
 #include "rattle/local_planner/information.h"
+#include "rattle/local_planner/settings.h"
 #include "rattle/model/types.h"
 
 namespace rattle {
@@ -55,7 +58,10 @@ struct NlpProblem {
   double support_epsilon{1e-3};
   Vec3 position_min{Vec3::Constant(-1e19)}, position_max{Vec3::Constant(1e19)};
   Vec3 velocity_max{Vec3::Constant(1e19)}, omega_max{Vec3::Constant(1e19)};
-  Vec3 force_max{Vec3::Constant(0.15)}, torque_max{Vec3::Constant(0.015)};
+  Vec3 force_max{Vec3::Constant(0.15)}, torque_max{Vec3::Constant(0.015)};  ///< body boxes (variable bounds)
+  /// Executable world force limit per world axis (N) and how it is imposed (see the file comment).
+  WorldForceConstraint force_constraint{WorldForceConstraint::kNone};
+  Vec3 force_max_world{Vec3::Constant(1e19)};
   /// Ranges for Ipopt's variable scaling (the settings' limits; not widened by x_0, so that a
   /// re-solved structure keeps valid scaling).
   Vec3 velocity_scale{Vec3::Constant(0.1)}, omega_scale{Vec3::Constant(0.1745)};
@@ -69,7 +75,8 @@ class PlannerNlp : public Ipopt::TNLP {
   static constexpr int kRowsPerStage = 22;
 
   explicit PlannerNlp(const NlpProblem& p);
-  /// True when `p` has the layout of the current problem (same N and number of obstacles), so
+  /// True when `p` has the layout of the current problem (same N, number of obstacles and world
+  /// force constraint), so
   /// that setProblem() can replace it and Ipopt can reuse the structure.
   bool sameLayout(const NlpProblem& p) const;
   /// Replaces the problem data (same layout required); clears the start point and the outcome.
@@ -88,6 +95,11 @@ class PlannerNlp : public Ipopt::TNLP {
   /// First of the 7 Fisher definition rows.
   int fisherRow() const { return kRowsPerStage * p_.N; }
   int obstacleRow(int k, int j) const { return fisherRow() + kNf + 2 * ((k - 1) * nobs_ + j); }
+  /// Rows of the world force constraint per stage (3, 1 or 0) and the first row of stage k < N.
+  static int forceRowsPerStage(WorldForceConstraint c) {
+    return c == WorldForceConstraint::kWorldBox ? 3 : c == WorldForceConstraint::kBall ? 1 : 0;
+  }
+  int forceRow(int k) const { return fisherRow() + kNf + 2 * p_.N * nobs_ + forceRowsPerStage(p_.force_constraint) * k; }
   int numObstacles() const { return nobs_; }
   const NlpProblem& problem() const { return p_; }
 

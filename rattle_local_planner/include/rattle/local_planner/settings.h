@@ -3,6 +3,7 @@
 /// Settings of the information-aware local planner, loaded once from config/local_planner.yaml.
 #include <string>
 
+#include "rattle/model/scenario.h"
 #include "rattle/model/types.h"
 
 namespace rattle {
@@ -30,6 +31,15 @@ enum class FisherVariant {
   kPlain,       ///< Gamma^T diag((F + diag(plain_regularisation))^-1): the paper's term, regularised
 };
 
+/// How the plan's force is kept inside what the tube MPC can execute, the per-world-axis box
+/// PlanRequest::force_max_world (the tube's tightened limit), on top of the body box.
+enum class WorldForceConstraint {
+  kNone,      ///< body box only (comparison: the plan may ask more than the tube executes)
+  kWorldBox,  ///< |(R(q_k) F_k)_i| <= force_max_world_i at each node's attitude (exact, 3 rows per stage)
+  kBall,      ///< |F_k| <= min_i force_max_world_i (attitude-free, 1 row per stage, conservative)
+};
+const char* toString(WorldForceConstraint c);
+
 struct LocalPlannerSettings {
   // Horizon
   int horizon_steps{40};  ///< N
@@ -44,9 +54,12 @@ struct LocalPlannerSettings {
   Vec3 weight_torque{Vec3::Constant(1.0)};      ///< 1/(N m)^2
   double terminal_scale{10.0};                  ///< Q_N = terminal_scale Q
 
-  // Limits (box, per axis)
-  Vec3 force_max_body{Vec3::Constant(0.15)};    ///< N
-  Vec3 torque_max_body{Vec3::Constant(0.015)};  ///< N m
+  // Limits (box, per axis). The force and torque boxes come from the robot file (applyRobot):
+  // force_max_body = robot planning_force_max, torque_max_body = torque_fraction * planning_torque_max.
+  Vec3 force_max_body{model::RobotDescription().planning_force_max};    ///< N
+  Vec3 torque_max_body{model::RobotDescription().planning_torque_max};  ///< N m
+  double torque_fraction{1.0};  ///< share of the robot's planning torque the plan may use, (0, 1]
+  WorldForceConstraint world_force_constraint{WorldForceConstraint::kWorldBox};
   Vec3 velocity_max_world{Vec3::Constant(0.1)}; ///< m/s at the nodes
   Vec3 omega_max_body{Vec3::Constant(0.1745)};  ///< rad/s at the nodes
 
@@ -72,8 +85,14 @@ struct LocalPlannerSettings {
   bool warm_start{true};              ///< shift the previous solution and multipliers
   int print_level{0};
 
-  /// Loads and validates; throws model::ConfigError naming the file and the field.
-  static LocalPlannerSettings load(const std::string& file);
+  /// Loads and validates `file`, then applyRobot(robot); throws model::ConfigError naming the file
+  /// and the field (a removed field such as limits.force_max_body is reported as such).
+  static LocalPlannerSettings load(const std::string& file, const model::RobotDescription& robot);
+  /// Takes the force and torque boxes from the robot description (the one source of limits).
+  void applyRobot(const model::RobotDescription& robot);
+  /// World force box the plan keeps when the request carries none (no tube status yet): the tube's
+  /// untightened box for the body box, model::inscribedWorldForceBox(force_max_body).
+  Vec3 defaultForceMaxWorld() const;
   /// One-paragraph human-readable summary.
   std::string summary() const;
 };

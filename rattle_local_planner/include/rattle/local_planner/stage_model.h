@@ -53,6 +53,19 @@ void rigidBodyRates(const T* x, const T* u, double inv_mass, const double* inert
   }
 }
 
+/// World force R(q) F of a body force F at attitude q (w first), with the quadratic form of
+/// rigidBodyRates, (w^2 - |qv|^2) F + 2 (qv . F) qv + 2 w qv x F: the world force the plan row
+/// carries to the tube MPC (exact for unit q, |q|^2 R(q/|q|) F otherwise, as in the dynamics).
+template <typename T>
+void worldForce(const T* q, const T* f, T* out) {
+  const T s = q[0] * q[0] - (q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  const T d = 2.0 * (q[1] * f[0] + q[2] * f[1] + q[3] * f[2]);
+  const T tw = 2.0 * q[0];
+  out[0] = s * f[0] + d * q[1] + tw * (q[2] * f[2] - q[3] * f[1]);
+  out[1] = s * f[1] + d * q[2] + tw * (q[3] * f[0] - q[1] * f[2]);
+  out[2] = s * f[2] + d * q[3] + tw * (q[1] * f[1] - q[2] * f[0]);
+}
+
 /// One RK4 step of rigidBodyRates with u held over h.
 template <typename T>
 void rk4Rigid(const T* x, const T* u, double inv_mass, const double* inertia, double h, T* out) {
