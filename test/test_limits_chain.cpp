@@ -182,9 +182,9 @@ TEST_F(LimitsChain, RrtPrimitivesFitTheTubesTightenedLimitAtThePlanningEstimate)
   double largest = 0.0;
   const double m_high = tube.mass_hat_kg + tube.coverage_sigma * tube.mass_sigma_kg;
   for (const auto& row : res.plan.rows) {
-    largest = std::max(largest, row.force_world.cwiseAbs().maxCoeff());
+    largest = std::max(largest, row.F_world.cwiseAbs().maxCoeff());
     // The force the tube needs for the planned acceleration, for any mass its W covers.
-    const Vec3 needed = row.force_world.cwiseAbs() * (m_high / res.plan.mass_kg);
+    const Vec3 needed = row.F_world.cwiseAbs() * (m_high / res.plan.mass_kg);
     EXPECT_TRUE((needed.array() <= tightened(tube).array() + 1e-12).all()) << needed.transpose();
   }
   EXPECT_NEAR(largest, f, 1e-12);  // the plan does use the primitives

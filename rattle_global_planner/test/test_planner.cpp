@@ -239,7 +239,7 @@ TEST(Settings, LoadsShippedFileAndNamesBadField) {
     EXPECT_EQ(e.file(), bad);
   }
   // Primitive forces are derived, never written: the old list is refused by name, the fraction checked.
-  for (const std::string& edit : {"forces_world", "fraction_high", "fraction_nan"}) {
+  for (const std::string edit : {"forces_world", "fraction_high", "fraction_nan"}) {
     YAML::Node n = YAML::LoadFile(sourcePath("config/global_planner.yaml"));
     if (edit == "forces_world") n["primitives"]["forces_world"] = YAML::Load("[[0.1, 0.0, 0.0]]");
     if (edit == "fraction_high") n["primitives"]["force_fraction"] = 1.5;

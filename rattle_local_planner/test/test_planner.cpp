@@ -242,7 +242,7 @@ TEST(StartAwareClearance, FullClearanceWhenClearRisingFromTheStartWhenInsideOrAp
 
 // Tracking error and noise put the start state of a closed-loop plan inside the inflated obstacle
 // margin, or close to it with a velocity towards the wall. The robot cannot leave the margin within
-// one step (0.5 a dt^2 < 1 mm at 0.15 N), so with the full clearance required from node 1 on the
+// one step (0.5 a dt^2 < 1 mm), so with the full clearance required from node 1 on the
 // problem is infeasible; the start-state-aware clearance must give a feasible plan that keeps
 // clear of the wall and returns to the full margin.
 TEST_F(IssPlannerTest, PlansFromAStartInsideTheObstacleMarginOrHeadingIntoIt) {
@@ -253,9 +253,12 @@ TEST_F(IssPlannerTest, PlansFromAStartInsideTheObstacleMarginOrHeadingIntoIt) {
   struct Case {
     double clearance_m, speed_to_wall_mps;
   };
-  // Inside the margin at rest; outside it (the margin is 0.026 m) heading in at 0.03 m/s, which
-  // takes 0.03^2 / (2 * 0.15 N / 15 kg) = 0.045 m to stop.
-  for (const Case c : {Case{0.010, 0.0}, Case{0.060, 0.03}}) {
+  // Inside the margin at rest; outside it (the margin is 0.026 m) heading in at the speed that takes
+  // 0.045 m to stop with the force available in every direction (the tube's untightened world box,
+  // 0.0866 N, at the prior's 15 kg: 0.023 m/s).
+  const double a = std::min(settings.force_max_body.minCoeff(), settings.defaultForceMaxWorld().minCoeff()) /
+                   scenario.prior.theta0(0);
+  for (const Case c : {Case{0.010, 0.0}, Case{0.060, std::sqrt(2.0 * 0.045 * a)}}) {
     planner.resetWarmStart();
     PlanRequest req = base;
     const Vec3 r0 = placeAtClearance(scenario.world, r_ref, r_ref + towards_wall, c.clearance_m);
@@ -283,23 +286,29 @@ TEST_F(IssPlannerTest, PlansFromAStartInsideTheObstacleMarginOrHeadingIntoIt) {
 }
 
 // The same for the world bounds: x0 just inside the bounds and leaving faster than it can brake
-// (0.04^2 / (2 * 0.15 N / 15 kg) = 8 cm > 2 cm) must still give a plan that comes back inside
-// by the end of the horizon.
+// must still give a plan that comes back inside by the end of the horizon. The speed is 0.04 m/s
+// scaled by the authority a (force available in every direction / prior mass) against 0.01 m/s^2
+// (0.15 N / 15 kg), so that braking takes 4 s whatever the limit: with the tube's untightened box
+// (a = 0.0058 m/s^2) 0.023 m/s, which takes 4.6 cm > 2 cm to stop.
 TEST_F(IssPlannerTest, PlansFromAStartLeavingTheBoundsFasterThanItCanBrake) {
   LocalPlanner planner(settings);
   PlanRequest req = iss::issRequest(scenario, reference, 0.0);
   req.x0(model::kPos + 1) = scenario.world.bounds.min(1) + 0.02;
-  req.x0(model::kVel + 1) = -0.04;
+  const double a = std::min(settings.force_max_body.minCoeff(), settings.defaultForceMaxWorld().minCoeff()) /
+                   scenario.prior.theta0(0);
+  const double v0 = 0.04 * a / 0.01;
+  ASSERT_GT(v0 * v0 / (2.0 * a), 0.02);  // cannot brake inside the bounds
+  req.x0(model::kVel + 1) = -v0;
   const LocalPlan p = planner.plan(req);
   ASSERT_TRUE(hasPlan(p.status)) << toString(p.status) << " " << p.message;
   EXPECT_GT(p.relaxed_bound_nodes, 0);
   EXPECT_LT(p.max_constraint_violation, 1e-5);
-  // No deeper outside than braking at 0.9 of that authority takes (0.02 - 0.04^2 / (2 * 0.009)).
+  // No deeper outside than braking at 0.9 of that authority takes.
   double y_min = 1e9;
   for (const auto& x : p.x) y_min = std::min(y_min, x(model::kPos + 1));
-  EXPECT_GT(y_min, scenario.world.bounds.min(1) - 0.069 - 1e-3);
-  std::printf("leaving the bounds at 0.04 m/s from 0.02 m inside: %s, %d relaxed nodes, deepest %.4f m outside\n",
-              toString(p.status), p.relaxed_bound_nodes, scenario.world.bounds.min(1) - y_min);
+  EXPECT_GT(y_min, scenario.world.bounds.min(1) + 0.02 - v0 * v0 / (2.0 * 0.9 * a) - 1e-3);
+  std::printf("leaving the bounds at %.4f m/s from 0.02 m inside: %s, %d relaxed nodes, deepest %.4f m outside\n",
+              v0, toString(p.status), p.relaxed_bound_nodes, scenario.world.bounds.min(1) - y_min);
   EXPECT_TRUE(scenario.world.bounds.contains(p.x.back().segment<3>(model::kPos)));
   expectWithinInputBounds(p);
 }
@@ -307,6 +316,7 @@ TEST_F(IssPlannerTest, PlansFromAStartLeavingTheBoundsFasterThanItCanBrake) {
 TEST_F(IssPlannerTest, WarmSolveStoppedAtTheFirstIterationDoesNotBreakLaterWarmPlans) {
   LocalPlanner planner(settings);
   PlanRequest req = iss::issRequest(scenario, reference, 0.0);
+  req.force_max_world = Vec3::Constant(0.07);  // a tube's executable limit, as the node passes it
   const LocalPlan cold = planner.plan(req);
   ASSERT_EQ(cold.status, PlanStatus::kSolved) << toString(cold.status);
   // The first warm solve is cancelled before Ipopt has factorised anything.

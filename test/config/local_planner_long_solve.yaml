@@ -14,8 +14,8 @@ weights:               # diagonal Q on the error against the global plan, R on t
   torque: [1.0, 1.0, 1.0]           # 1/(N m)^2
   terminal_scale: 10.0              # Q_N = terminal_scale Q
 limits:
-  force_max_body: [0.15, 0.15, 0.15]       # N per axis (RATTLE planning limit)
-  torque_max_body: [0.015, 0.015, 0.015]   # N m per axis
+  world_force_constraint: world_box  # force and torque boxes come from the robot file (docs/limits.md)
+  torque_fraction: 1.0
   velocity_max_world: [0.1, 0.1, 0.1]      # m/s at the nodes
   omega_max_body: [0.1745, 0.1745, 0.1745] # rad/s at the nodes (nominal flight limit)
 obstacles:
