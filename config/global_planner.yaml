@@ -12,9 +12,9 @@ planner:
 
 primitives:                    # U_mp: zero and +-F on each world axis, held `duration`
   duration: 2.0                # s
-  force_fraction: 0.8          # F = force_fraction * min(tube tightened world limit) * m_hat / (m_hat + k sigma)
+  force_fraction: 1.0          # F = force_fraction * min(tube tightened world limit) * m_hat / (m_hat + k sigma)
                                # at planning time (rattle::model::primitiveForceMagnitude, docs/limits.md);
-                               # the rest is left to the local plan's excitation and to tracking
+                               # 0.8 measured: slower plans, 2 of 5 in-process missions miss the goal in 150 s
 
 metric:                        # d = sqrt((wp |dp|)^2 + (wv |dv|)^2)
   position_weight: 1.0         # 1/m

@@ -38,7 +38,7 @@ struct GlobalPlannerSettings {
   /// Share of the tube's executable world force a primitive may use, (0, 1]; F itself is derived
   /// by model::primitiveForceMagnitude from the tube's tightened limit at planning time (see
   /// rattle_model/include/rattle/model/limits.h and docs/limits.md) and set with setPrimitiveForce.
-  double primitive_force_fraction{0.8};
+  double primitive_force_fraction{1.0};
   std::vector<Vec3> primitive_forces_world;  ///< N; empty until setPrimitiveForce (the planner requires it)
   double primitive_duration_s{2.0};          ///< each primitive is held this long
 
