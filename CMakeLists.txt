@@ -69,3 +69,8 @@ rattle_add_gtest(rattle_mission_in_process_test
 rattle_add_gtest(rattle_information_prediction_test
   SOURCES test/test_information_prediction.cpp
   DEPS rattle_sim rattle_estimator rattle_local_planner)
+
+# Every layer's force limit derives from the robot file; a plan at the limits is executed unclipped.
+rattle_add_gtest(rattle_limits_chain_test
+  SOURCES test/test_limits_chain.cpp
+  DEPS rattle_mission)

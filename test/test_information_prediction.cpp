@@ -211,7 +211,7 @@ std::vector<PlanOutcome> fly(unsigned int seed, const model::Theta& gamma, int p
   Loop loop(seed);
   const model::Scenario& sc = loop.scenario();
   local_planner::LocalPlannerSettings ls =
-      local_planner::LocalPlannerSettings::load(kRoot + "/config/local_planner.yaml");
+      local_planner::LocalPlannerSettings::load(kRoot + "/config/local_planner.yaml", sc.robot);
   ls.wall_time_budget_s = 120.0;  // the outcome must not depend on this machine's load
   local_planner::LocalPlanner lp(ls, loop.settings().measurementModel());
   std::vector<PlanOutcome> out;

@@ -96,7 +96,9 @@ TEST(MissionRunner, DeterministicForASeed) {
 // Each weighting mode reaches the local planner: none plans with Gamma = 0, fixed with the
 // scenario's fixed Gamma, covariance with CovarWeight of the estimator's variance at the plan.
 TEST(MissionRunner, ScenarioWeightingReachesTheLocalPlanner) {
-  local_planner::LocalPlannerSettings ls = local_planner::LocalPlannerSettings::load(kRoot + "/config/local_planner.yaml");
+  const model::Scenario sc0 = model::Scenario::load(kRoot + "/config/scenarios/iss_two_walls.yaml");
+  local_planner::LocalPlannerSettings ls =
+      local_planner::LocalPlannerSettings::load(kRoot + "/config/local_planner.yaml", sc0.robot);
   for (const auto mode : {model::InformationWeighting::Mode::kNone, model::InformationWeighting::Mode::kFixed,
                           model::InformationWeighting::Mode::kCovariance}) {
     mission::RunnerOptions o = options("iss_two_walls", 1);

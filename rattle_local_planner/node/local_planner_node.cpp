@@ -12,6 +12,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <nav_msgs/Odometry.h>
 #include <rattle/EllipsoidObstacleArray.h>
 #include <rattle/LocalPlanInfo.h>
@@ -40,6 +41,7 @@ using local_planner::LocalPlanner;
 using local_planner::LocalPlannerSettings;
 using local_planner::PlanRequest;
 using local_planner::ReferenceTrajectory;
+using model::Vec3;
 
 constexpr const char* kNodeName = "local_planner";
 constexpr const char* kInfoTopic = names::kLocalPlanInfo;
@@ -64,6 +66,7 @@ struct Snapshot {
   model::World world;
   model::Vec3 tube_extent_world{model::Vec3::Zero()};
   double motion_tracked_s{std::numeric_limits<double>::infinity()};
+  std::optional<Vec3> force_max_world;  ///< the tube's executable limit, if its status is fresh
 };
 
 class LocalPlannerNode {
@@ -72,9 +75,11 @@ class LocalPlannerNode {
       : scenario_(msgs::loadOrDie<model::Scenario>(kNodeName, [&] {
           return model::Scenario::load(msgs::requireStringParam(pnh, "scenario"));
         })),
+        // Force and torque limits come from the scenario's robot file (docs/limits.md); the
+        // information weighting is the scenario's.
         settings_(msgs::loadOrDie<LocalPlannerSettings>(kNodeName, [&] {
-          LocalPlannerSettings s = LocalPlannerSettings::load(msgs::requireStringParam(pnh, "config"));
-          s.applyScenario(scenario_);  // the mission's information weighting
+          LocalPlannerSettings s = LocalPlannerSettings::load(msgs::requireStringParam(pnh, "config"), scenario_.robot);
+          s.applyScenario(scenario_);
           return s;
         })),
         measurement_(msgs::loadOrDie<model::MeasurementModel>(kNodeName, [&] {
@@ -89,8 +94,9 @@ class LocalPlannerNode {
         status_(nh, kNodeName) {
     pnh.param("replan_period", replan_period_s_, 12.0);
     pnh.param("max_state_age", max_state_age_s_, 1.0);
-    if (!(replan_period_s_ > 0.0) || !(max_state_age_s_ > 0.0)) {
-      ROS_FATAL("%s: ~replan_period and ~max_state_age must be positive", kNodeName);
+    pnh.param("tube_status_timeout", tube_status_timeout_s_, 1.0);
+    if (!(replan_period_s_ > 0.0) || !(max_state_age_s_ > 0.0) || !(tube_status_timeout_s_ > 0.0)) {
+      ROS_FATAL("%s: ~replan_period, ~max_state_age and ~tube_status_timeout must be positive", kNodeName);
       ros::shutdown();
       std::exit(2);
     }
@@ -165,6 +171,28 @@ class LocalPlannerNode {
     have_estimate_ = true;
   }
 
+  // What the tube can execute now (its nominal input box F_max - h_Z(K) per world axis) and its
+  // position extents Z (the plan keeps them as extra margin: the robust world of the glue).
+  void onTubeStatus(const rattle::TubeStatus& m) {
+    if (m.status != rattle::TubeStatus::OK && m.status != rattle::TubeStatus::REDUCED_COVERAGE &&
+        m.status != rattle::TubeStatus::QP_NOT_OPTIMAL) {
+      return;  // no certified tube: the last usable limit ages out
+    }
+    const Vec3 f(m.tightened_force_max[0], m.tightened_force_max[1], m.tightened_force_max[2]);
+    const Vec3 z(m.z_position[0], m.z_position[1], m.z_position[2]);
+    std::lock_guard<std::mutex> lk(mu_);
+    if (!f.allFinite() || !(f.array() > 0.0).all()) {
+      return rejects_.reject("tube status", "tightened force limit not positive and finite");
+    }
+    if (!z.allFinite() || (z.array() < 0.0).any() || z.maxCoeff() > 1.0) {
+      return rejects_.reject("tube status", "position extents not finite, negative or above 1 m");
+    }
+    tube_force_max_world_ = f;
+    tube_extent_world_ = z;
+    tube_stamp_ = m.header.stamp.isZero() ? ros::Time::now() : m.header.stamp;
+    have_tube_ = true;
+  }
+
   void onObstacles(const rattle::EllipsoidObstacleArray& m) {
     std::vector<model::Ellipsoid> obs = msgs::fromMsg(m);
     std::lock_guard<std::mutex> lk(mu_);
@@ -175,16 +203,6 @@ class LocalPlannerNode {
       if (!e.valid()) return rejects_.reject("obstacles", "obstacle '" + e.id + "': " + e.invalidReason());
     }
     world_.obstacles = std::move(obs);
-  }
-
-  /// The tube's current position extents: the plan keeps them as extra margin (robust world).
-  void onTubeStatus(const rattle::TubeStatus& m) {
-    std::lock_guard<std::mutex> lk(mu_);
-    const model::Vec3 z(m.z_position[0], m.z_position[1], m.z_position[2]);
-    if (!z.allFinite() || (z.array() < 0.0).any() || z.maxCoeff() > 1.0) {
-      return rejects_.reject("tube status", "position extents not finite, negative or above 1 m");
-    }
-    tube_extent_world_ = z;
   }
 
   void onGlobalPlan(const rattle::Trajectory& m) {
@@ -281,6 +299,7 @@ class LocalPlannerNode {
       req.reference = &ref;
       req.world = mission::robustWorld(snap.world, snap.tube_extent_world);
       req.motion_tracked_s = snap.motion_tracked_s;
+      req.force_max_world = snap.force_max_world;
       LocalPlan plan;
       try {
         plan = planner_.plan(req);
@@ -305,9 +324,11 @@ class LocalPlannerNode {
         ROS_WARN("%s: plan (%s) failed: %s (%s); publishing the global plan segment as fallback", kNodeName,
                  snap.why.c_str(), toString(plan.status), plan.message.c_str());
       } else {
-        ROS_INFO("%s: plan (%s) %s in %.0f ms, %d iterations, diag F = [%.3g %.3g %.3g %.3g]", kNodeName,
-                 snap.why.c_str(), toString(plan.status), 1e3 * compute_s, plan.iterations, plan.fisher_diag(0),
-                 plan.fisher_diag(1), plan.fisher_diag(2), plan.fisher_diag(3));
+        ROS_INFO("%s: plan (%s) %s in %.0f ms, %d iterations, diag F = [%.3g %.3g %.3g %.3g], world force <= "
+                 "[%.4f %.4f %.4f] N (%s)", kNodeName, snap.why.c_str(), toString(plan.status), 1e3 * compute_s,
+                 plan.iterations, plan.fisher_diag(0), plan.fisher_diag(1), plan.fisher_diag(2), plan.fisher_diag(3),
+                 plan.force_max_world(0), plan.force_max_world(1), plan.force_max_world(2),
+                 snap.force_max_world ? "tube status" : "no tube status: robot default");
       }
       last_level_ = ok ? rattle::NodeStatus::OK : rattle::NodeStatus::WARN;
       status_.publish(timer_, last_level_, ok ? "planning" : "fallback", ok ? "" : toString(plan.status), n_rejected);
@@ -333,6 +354,10 @@ class LocalPlannerNode {
     s->covariance = covariance_;
     s->world = world_;
     s->tube_extent_world = tube_extent_world_;
+    s->force_max_world.reset();
+    if (have_tube_ && (ros::Time::now() - tube_stamp_).toSec() <= tube_status_timeout_s_) {
+      s->force_max_world = tube_force_max_world_;
+    }
     return "";
   }
 
@@ -429,6 +454,7 @@ class LocalPlannerNode {
   model::Scenario scenario_;
   LocalPlannerSettings settings_;
   model::MeasurementModel measurement_;
+  double tube_status_timeout_s_{1.0};
   double replan_period_s_{12.0};
   double max_state_age_s_{1.0};
   double slowdown_{1.0};
@@ -460,6 +486,9 @@ class LocalPlannerNode {
   model::Mat4 covariance_{model::Mat4::Identity()};
   bool have_estimate_{false};
   ros::Time first_estimate_stamp_;  ///< stamp of the first estimate: the estimator tracks the motion since about then
+  Vec3 tube_force_max_world_{Vec3::Zero()};
+  ros::Time tube_stamp_;
+  bool have_tube_{false};
   std::shared_ptr<const GlobalPlan> global_;
 
   std::thread worker_;  // last: started in the constructor body, joined by stop()

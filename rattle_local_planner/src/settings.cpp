@@ -3,6 +3,7 @@
 #include <sstream>
 
 #include "rattle/model/config.h"
+#include "rattle/model/limits.h"
 
 namespace rattle {
 namespace local_planner {
@@ -19,7 +20,26 @@ Eigen::VectorXd nonNegativeVector(const ConfigNode& n, const std::string& key, i
 
 }  // namespace
 
-LocalPlannerSettings LocalPlannerSettings::load(const std::string& file) {
+const char* toString(WorldForceConstraint c) {
+  switch (c) {
+    case WorldForceConstraint::kNone:
+      return "none";
+    case WorldForceConstraint::kWorldBox:
+      return "world_box";
+    case WorldForceConstraint::kBall:
+      return "ball";
+  }
+  return "unknown";
+}
+
+void LocalPlannerSettings::applyRobot(const model::RobotDescription& robot) {
+  force_max_body = robot.planning_force_max;
+  torque_max_body = torque_fraction * robot.planning_torque_max;
+}
+
+Vec3 LocalPlannerSettings::defaultForceMaxWorld() const { return model::inscribedWorldForceBox(force_max_body); }
+
+LocalPlannerSettings LocalPlannerSettings::load(const std::string& file, const model::RobotDescription& robot) {
   const ConfigNode root = ConfigNode::loadFile(file);
   LocalPlannerSettings s;
 
@@ -38,8 +58,18 @@ LocalPlannerSettings LocalPlannerSettings::load(const std::string& file) {
   s.terminal_scale = w.getNonNegative("terminal_scale");
 
   const ConfigNode l = root["limits"];
-  s.force_max_body = l.getPositiveVector("force_max_body", 3);
-  s.torque_max_body = l.getPositiveVector("torque_max_body", 3);
+  for (const char* removed : {"force_max_body", "torque_max_body"}) {
+    if (l.has(removed)) {
+      l.fail(removed, "no such field: force and torque limits come from the robot file (limits.planning_force_max, "
+                      "planning_torque_max); this file keeps only limits.torque_fraction and world_force_constraint");
+    }
+  }
+  s.torque_fraction = l.getPositive("torque_fraction");
+  if (s.torque_fraction > 1.0) l.fail("torque_fraction", "a number in (0, 1]", std::to_string(s.torque_fraction));
+  const std::string wfc = l.getEnum("world_force_constraint", {"world_box", "ball", "none"});
+  s.world_force_constraint = wfc == "world_box" ? WorldForceConstraint::kWorldBox
+                             : wfc == "ball"    ? WorldForceConstraint::kBall
+                                                : WorldForceConstraint::kNone;
   s.velocity_max_world = l.getPositiveVector("velocity_max_world", 3);
   s.omega_max_body = l.getPositiveVector("omega_max_body", 3);
 
@@ -75,6 +105,7 @@ LocalPlannerSettings LocalPlannerSettings::load(const std::string& file) {
   s.warm_start = so.getBool("warm_start");
   s.print_level = so.getInt("print_level");
   if (s.print_level < 0 || s.print_level > 12) so.fail("print_level", "an integer in [0, 12]");
+  s.applyRobot(robot);
   return s;
 }
 
@@ -96,7 +127,8 @@ void LocalPlannerSettings::applyScenario(const model::Scenario& scenario) {
 std::string LocalPlannerSettings::summary() const {
   std::ostringstream o;
   o << "local planner: N=" << horizon_steps << " dt=" << dt_s << " s, |F|<=" << force_max_body.transpose()
-    << " N, |tau|<=" << torque_max_body.transpose() << " N m, Fisher "
+    << " N (body), world force " << toString(world_force_constraint) << ", |tau|<=" << torque_max_body.transpose()
+    << " N m, Fisher "
     << (fisher_variant == FisherVariant::kPriorAware ? "prior-aware" : "plain") << ", weighting "
     << (weighting.mode == CovarWeightSettings::Mode::kNone
             ? "none"

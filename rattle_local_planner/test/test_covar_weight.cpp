@@ -60,7 +60,8 @@ TEST(CovarWeight, NoneAndFixedModes) {
 }
 
 TEST(Settings, LoadsTheShippedFileWithFlightDefaults) {
-  const auto s = LocalPlannerSettings::load(std::string(RATTLE_SOURCE_DIR) + "/config/local_planner.yaml");
+  const auto s = LocalPlannerSettings::load(std::string(RATTLE_SOURCE_DIR) + "/config/local_planner.yaml",
+                                            rattle::model::RobotDescription::load(std::string(RATTLE_SOURCE_DIR) + "/config/astrobee.yaml"));
   EXPECT_EQ(s.horizon_steps, 40);
   EXPECT_DOUBLE_EQ(s.dt_s, 0.3);
   EXPECT_DOUBLE_EQ(s.weighting.alpha, 2.2);
@@ -78,7 +79,7 @@ TEST(Settings, BadValueNamesFileAndField) {
     std::ofstream(file) << root;
   }
   try {
-    LocalPlannerSettings::load(file);
+    LocalPlannerSettings::load(file, rattle::model::RobotDescription());
     FAIL() << "expected ConfigError";
   } catch (const rattle::model::ConfigError& e) {
     EXPECT_EQ(e.file(), file);
@@ -88,9 +89,9 @@ TEST(Settings, BadValueNamesFileAndField) {
 
 // The scenario's information_weighting reaches the planner: each mode gives the Gamma it names.
 TEST(Settings, ScenarioWeightingReachesThePlanner) {
-  auto s = LocalPlannerSettings::load(std::string(RATTLE_SOURCE_DIR) + "/config/local_planner.yaml");
   rattle::model::Scenario sc =
       rattle::model::Scenario::load(std::string(RATTLE_SOURCE_DIR) + "/config/scenarios/iss_two_walls.yaml");
+  auto s = LocalPlannerSettings::load(std::string(RATTLE_SOURCE_DIR) + "/config/local_planner.yaml", sc.robot);
   const Theta wide_variance = (Theta() << 15.0, 5e-3, 5e-3, 5e-3).finished();  // well above the floors
   sc.information.mode = rattle::model::InformationWeighting::Mode::kNone;
   s.applyScenario(sc);
@@ -118,7 +119,8 @@ TEST(Settings, WeightingModeInThePlannerFileIsRejected) {
     std::ofstream(file) << root;
   }
   try {
-    LocalPlannerSettings::load(file);
+    LocalPlannerSettings::load(file, rattle::model::RobotDescription::load(std::string(RATTLE_SOURCE_DIR) +
+                                                                         "/config/astrobee.yaml"));
     FAIL() << "expected ConfigError";
   } catch (const rattle::model::ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("information.weighting.mode"), std::string::npos) << e.what();

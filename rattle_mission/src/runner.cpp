@@ -18,6 +18,7 @@
 #include "rattle/local_planner/settings.h"
 #include "rattle/mission/glue.h"
 #include "rattle/model/config.h"
+#include "rattle/model/limits.h"
 #include "rattle/sim/obstacle_set.h"
 #include "rattle/sim/simulator.h"
 #include "rattle/tube_mpc/plan.h"
@@ -108,9 +109,14 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
 
   global_planner::GlobalPlannerSettings gs = global_planner::GlobalPlannerSettings::load(cfg + "/global_planner.yaml");
   gs.seed = opt.seed;
+  gs.default_mass_kg = std::min(gs.mass_max_kg, std::max(gs.mass_min_kg, sc.prior.theta0(0)));
+  // Primitives until the tube reports its executable limit: the fraction of its untightened box.
+  gs.setPrimitiveForce(model::primitiveForceMagnitude(model::inscribedWorldForceBox(sc.robot.planning_force_max),
+                                                      gs.default_mass_kg, 0.0, 0.0, gs.primitive_force_fraction));
   global_planner::ReplanManager gpm(gs, sc.world);
 
-  local_planner::LocalPlannerSettings ls = local_planner::LocalPlannerSettings::load(cfg + "/local_planner.yaml");
+  local_planner::LocalPlannerSettings ls =
+      local_planner::LocalPlannerSettings::load(cfg + "/local_planner.yaml", sc.robot);
   ls.applyScenario(sc);
   if (opt.deterministic_budget) ls.wall_time_budget_s = 1e6;
   local_planner::LocalPlanner lp(ls, es.measurementModel());
@@ -168,6 +174,16 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
   }
   Vec3 nominal_world = Vec3::Zero();
 
+  auto tubeUsable = [&] {
+    return mpc.hasModel() && (mpc.model().status == tube_mpc::TubeUpdateStatus::kOk ||
+                              mpc.model().status == tube_mpc::TubeUpdateStatus::kReducedCoverage);
+  };
+  auto tightenedWorld = [&] {
+    Vec3 f;
+    for (int a = 0; a < 3; ++a) f(a) = mpc.model().axis[a].tightened_force_max_N;
+    return f;
+  };
+
   auto closePlan = [&](double t_now, const model::Mat4& P, bool complete) {
     if (open_plan < 0) return;
     PlanRecord& r = out.plans[static_cast<size_t>(open_plan)];
@@ -198,10 +214,16 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
     if (!selector.hasHold()) selector.setHold(s.r_world, s.q_world_body);
 
     const estimator::EstimateSnapshot snap = est.snapshot();
-    if (t >= next_estimate_s) {  // the estimate is published at 10 Hz
+    if (t >= next_estimate_s) {  // the estimate is published at 10 Hz (the tube status at 5 Hz: close enough)
       mpc.offerEstimate(t, snap.theta(0), snap.covariance(0, 0));
       std::string why;
       gpm.setMass(snap.theta(0), &why);
+      if (tubeUsable()) {  // the tube's executable limit sets the next global plans' primitives
+        const tube_mpc::TubeModel& tm = mpc.model();
+        gpm.setPrimitiveForce(model::primitiveForceMagnitude(tightenedWorld(), tm.mass_hat_kg, tm.mass_sigma_kg,
+                                                             tm.coverage_sigma, gs.primitive_force_fraction),
+                              &why);
+      }
       for (int i = 0; i < 4; ++i) {
         if (out.time_to_precision_s[i] < 0.0 && snap.covariance(i, i) <= alpha * floor(i)) out.time_to_precision_s[i] = t;
       }
@@ -254,6 +276,7 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
       for (int a = 0; a < 3; ++a) z_extent(a) = mpc.hasModel() ? mpc.model().axis[a].mrpi.extent(0) : 0.0;
       out.max_z_extent_m = std::max(out.max_z_extent_m, z_extent.norm());
       req.world = robustWorld(world, z_extent);
+      if (tubeUsable()) req.force_max_world = tightenedWorld();  // what the tube can execute now
       const local_planner::LocalPlan plan = lp.plan(req);
       closePlan(t, snap.covariance, open_plan >= 0 && t >= out.plans[static_cast<size_t>(open_plan)].t_s + T_l - 1e-9);
       ++out.local_plans;
@@ -396,6 +419,7 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
   out.final_position_error_m = (xt.segment<3>(model::kPos) - goal).norm();
   out.estimate = arr(fin.theta);
   for (int i = 0; i < 4; ++i) out.sigma[i] = std::sqrt(std::max(0.0, fin.covariance(i, i)));
+  for (int i = 0; i < 16; ++i) out.covariance[static_cast<size_t>(i)] = fin.covariance(i / 4, i % 4);
   const model::Theta err = fin.theta - sc.robot.params.theta();
   out.nees = err.dot(fin.covariance.ldlt().solve(err));
   out.force_clip_fraction = wrench_count ? static_cast<double>(force_clips) / wrench_count : 0.0;
@@ -476,6 +500,11 @@ std::string toJson(const RunSummary& s, int indent) {
   field("truth", vec(s.truth));
   field("estimate", vec(s.estimate));
   field("sigma", vec(s.sigma));
+  {
+    std::string c = "[";
+    for (size_t i = 0; i < 16; ++i) c += (i ? ", " : "") + num(s.covariance[i]);
+    field("covariance", c + "]");
+  }
   field("nees", num(s.nees));
   field("time_to_precision_s", vec(s.time_to_precision_s, true));
   field("gamma_on_s", vec(s.gamma_on_s));

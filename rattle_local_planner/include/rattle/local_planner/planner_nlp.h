@@ -11,7 +11,9 @@
 /// information recursion (S_w, S_phi)_{k+1} - Psi_k(omega_k, tau_k, S_w,k, S_phi,k) = 0 (18) and
 /// the velocity one w_{k+1} - a_k w_k - b_k (v_{k+1} - v_k) = 0 (3); then the Fisher definition
 /// f - sum_k dF_k / s = 0 (7 rows, one dense border); per (k, j) the separation
-/// n^T (r_k - c) - sqrt(n^T Q n + eps^2) >= rho and |n|^2 <= 1.
+/// n^T (r_k - c) - sqrt(n^T Q n + eps^2) >= rho and |n|^2 <= 1; last, per stage k < N, the
+/// executable world force: R(q_k) F_k inside the box force_max_world (3 rows, kWorldBox) or
+/// |F_k|^2 <= min(force_max_world)^2 (1 row, kBall), none for kNone.
 /// The Fisher total is one border of 7 variables and 7 rows rather than 7 running sums carried in
 /// every stage, which keeps the stage coupling (what the sparse factorisation has to eliminate per
 /// stage) at the states themselves.
@@ -22,6 +24,7 @@
 #include <coin/IpTNLP.hpp>
 
 #include "rattle/local_planner/information.h"
+#include "rattle/local_planner/settings.h"
 #include "rattle/model/types.h"
 
 namespace rattle {
@@ -57,7 +60,10 @@ struct NlpProblem {
   double support_epsilon{1e-3};
   Vec3 position_min{Vec3::Constant(-1e19)}, position_max{Vec3::Constant(1e19)};
   Vec3 velocity_max{Vec3::Constant(1e19)}, omega_max{Vec3::Constant(1e19)};
-  Vec3 force_max{Vec3::Constant(0.15)}, torque_max{Vec3::Constant(0.015)};
+  Vec3 force_max{Vec3::Constant(0.15)}, torque_max{Vec3::Constant(0.015)};  ///< body boxes (variable bounds)
+  /// Executable world force limit per world axis (N) and how it is imposed (see the file comment).
+  WorldForceConstraint force_constraint{WorldForceConstraint::kNone};
+  Vec3 force_max_world{Vec3::Constant(1e19)};
   /// Ranges for Ipopt's variable scaling (the settings' limits; not widened by x_0, so that a
   /// re-solved structure keeps valid scaling).
   Vec3 velocity_scale{Vec3::Constant(0.1)}, omega_scale{Vec3::Constant(0.1745)};
@@ -73,7 +79,8 @@ class PlannerNlp : public Ipopt::TNLP {
   static constexpr int kRowsPerStage = 34;
 
   explicit PlannerNlp(const NlpProblem& p);
-  /// True when `p` has the layout of the current problem (same N and number of obstacles), so
+  /// True when `p` has the layout of the current problem (same N, number of obstacles and world
+  /// force constraint), so
   /// that setProblem() can replace it and Ipopt can reuse the structure.
   bool sameLayout(const NlpProblem& p) const;
   /// Replaces the problem data (same layout required); clears the start point and the outcome.
@@ -92,6 +99,11 @@ class PlannerNlp : public Ipopt::TNLP {
   /// First of the 7 Fisher definition rows.
   int fisherRow() const { return kRowsPerStage * p_.N; }
   int obstacleRow(int k, int j) const { return fisherRow() + kNf + 2 * ((k - 1) * nobs_ + j); }
+  /// Rows of the world force constraint per stage (3, 1 or 0) and the first row of stage k < N.
+  static int forceRowsPerStage(WorldForceConstraint c) {
+    return c == WorldForceConstraint::kWorldBox ? 3 : c == WorldForceConstraint::kBall ? 1 : 0;
+  }
+  int forceRow(int k) const { return fisherRow() + kNf + 2 * p_.N * nobs_ + forceRowsPerStage(p_.force_constraint) * k; }
   int numObstacles() const { return nobs_; }
   const NlpProblem& problem() const { return p_; }
 

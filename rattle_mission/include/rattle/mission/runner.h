@@ -71,6 +71,7 @@ struct RunSummary {
   double fuel_Ns{0.0};             ///< integral of |F_applied| dt
   double torque_impulse_Nms{0.0};  ///< integral of |tau_applied| dt
   std::array<double, 4> truth{}, estimate{}, sigma{};
+  std::array<double, 16> covariance{};  ///< the final estimate's 4x4 covariance, row-major
   double nees{0.0};
   std::array<double, 4> time_to_precision_s{};  ///< < 0: never (written as null)
   std::array<double, 4> gamma_on_s{};
