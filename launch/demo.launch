@@ -6,6 +6,8 @@
   <arg name="real_time_factor" default="1.0"/>
   <arg name="rviz" default="false"/>
   <arg name="record" default="true"/>
+  <arg name="stop_at_goal" default="false" doc="end once at rest in the goal region after the global plan's end for 1 s (as the in-process runner)"/>
+  <arg name="wall_timeout" default="0" doc="wall-clock seconds after which the monitor ends the run; 0 = none"/>
 
   <include file="$(find rattle)/launch/rattle.launch">
     <arg name="scenario" value="$(arg scenario)"/>
@@ -20,5 +22,9 @@
     <param name="scenario" value="$(arg scenario)"/>
     <param name="output_dir" value="$(arg output_dir)"/>
     <param name="duration" value="$(arg duration)"/>
+    <param name="stop_at_goal" value="$(arg stop_at_goal)"/>
+    <param name="wall_timeout" value="$(arg wall_timeout)"/>
+    <!-- alpha, variance_floor and the horizon of the local planner the stack runs with -->
+    <param name="local_planner_config" value="$(find rattle)/config/local_planner.yaml"/>
   </node>
 </launch>
