@@ -205,7 +205,7 @@ TEST_F(LimitsChain, LocalPlanAtTheBoundsIsExecutedWithoutClipping) {
   }
   // Before: the body box alone lets the plan ask more than the tube can execute.
   ls.world_force_constraint = local_planner::WorldForceConstraint::kNone;
-  local_planner::LocalPlanner unconstrained(ls);
+  local_planner::LocalPlanner unconstrained(ls, local_planner::iss::issMeasurementModel(*sc_));
   const local_planner::LocalPlan before = unconstrained.plan(req);
   ASSERT_TRUE(local_planner::hasPlan(before.status));
   std::printf("none: largest world force %.4f of the tube's tightened limit, diag F_mm %.4g\n", worldRatio(before),

@@ -66,7 +66,7 @@ const BlockPattern& blockPattern() {
   return p;
 }
 
-// World force of stage block `block`: variables q (block 6..9) then F (block 22..24).
+// World force of stage block `block`: variables q (block 6..9) then F (block kU..kU+2).
 template <bool kSecond>
 void worldForceStep(const double* block, Dual<7, kSecond>* out) {
   using D = Dual<7, kSecond>;
@@ -75,7 +75,7 @@ void worldForceStep(const double* block, Dual<7, kSecond>* out) {
   for (int i = 0; i < 3; ++i) f[i] = D::variable(block[PlannerNlp::kU + i], 4 + i);
   worldForce(q, f, out);
 }
-constexpr int kWorldForceMap[7] = {6, 7, 8, 9, 22, 23, 24};
+constexpr int kWorldForceMap[7] = {6, 7, 8, 9, PlannerNlp::kU, PlannerNlp::kU + 1, PlannerNlp::kU + 2};
 
 }  // namespace
 
