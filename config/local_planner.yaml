@@ -14,8 +14,9 @@ weights:               # diagonal Q on the error against the global plan, R on t
 limits:                      # force and torque boxes: the robot file's planning limits (docs/limits.md)
   world_force_constraint: world_box  # world_box: |R(q_k) F_k| <= the tube's executable world limit per axis
                                      # | ball: |F_k| <= its smallest axis | none: body box only
-  torque_fraction: 1.0               # torque box = this * robot planning_torque_max (the tube's attitude PD
-                                     # tracks the planned attitude; it does not feed the planned torque forward)
+  torque_fraction: 0.9               # torque box = this * robot planning_torque_max: the attitude control
+                                     # applies the planned torque as feed-forward and adds its feedback, so
+                                     # 10 % per axis is left for the feedback (docs/limits.md)
   velocity_max_world: [0.1, 0.1, 0.1]      # m/s at the nodes
   omega_max_body: [0.1745, 0.1745, 0.1745] # rad/s at the nodes (nominal flight limit)
 obstacles:

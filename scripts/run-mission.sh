@@ -8,4 +8,5 @@ bin="$root/.ws/devel/lib/rattle/rattle_mission"
 if [ ! -x "$bin" ]; then echo "[mission] $bin not built"; exit 1; fi
 args=(--scenario "$scenario" --seeds "$seeds" --out "$out" --config "$root/config")
 if [ -n "$weighting" ]; then args+=(--weighting "$weighting"); fi
-exec "$bin" "${args[@]}"
+"$bin" "${args[@]}" --jobs "$(nproc)"
+/usr/bin/python3 "$root/scripts/mission_report.py" "$out" --plot "$out/variances.png"

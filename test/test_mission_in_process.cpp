@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <vector>
 
 #include "rattle/local_planner/covar_weight.h"
 #include "rattle/local_planner/settings.h"
@@ -123,5 +124,31 @@ TEST(MissionRunner, ScenarioWeightingReachesTheLocalPlanner) {
       }
       for (int i = 0; i < 4; ++i) EXPECT_NEAR(p.gamma[i], expected(i), 1e-12 * (1.0 + expected(i))) << model::toString(mode);
     }
+  }
+}
+
+// One measurement model, checked across components: the variance the local planner predicts for
+// the end of each plan, diag((P^-1 + F)^-1), against the estimator's variance there, median over
+// the plans flown over their whole horizon with the weights on (fixed Gamma: every plan), seeds 1-3.
+TEST(MissionRunner, PredictedVarianceIsWhatTheEstimatorAchieves) {
+  std::vector<double> ratio[4];
+  for (unsigned int seed = 1; seed <= 3; ++seed) {
+    mission::RunnerOptions o = options("iss_two_walls", seed);
+    o.weighting = model::InformationWeighting::Mode::kFixed;
+    const mission::RunSummary s = mission::runMission(o);
+    for (const auto& p : s.plans) {
+      if (!p.complete) continue;
+      for (int i = 0; i < 4; ++i) ratio[i].push_back(p.achieved_variance[i] / p.predicted_variance[i]);
+    }
+  }
+  const char* names[4] = {"m", "Ixx", "Iyy", "Izz"};
+  for (int i = 0; i < 4; ++i) {
+    ASSERT_GE(ratio[i].size(), 10u);
+    std::sort(ratio[i].begin(), ratio[i].end());
+    const double median = ratio[i][ratio[i].size() / 2];
+    std::printf("achieved / predicted variance %s: median %.3f over %zu plans (min %.3f, max %.3f)\n", names[i], median,
+                ratio[i].size(), ratio[i].front(), ratio[i].back());
+    EXPECT_GT(median, 0.5) << names[i];
+    EXPECT_LT(median, 2.0) << names[i];
   }
 }

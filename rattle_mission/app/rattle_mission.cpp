@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <filesystem>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -87,10 +88,14 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "rattle_mission: %s\n", e.what());
     return 2;
   }
-  if (!isDir(out_dir) && mkdir(out_dir.c_str(), 0755) != 0) {
-    std::fprintf(stderr, "rattle_mission: cannot create output directory '%s': %s\n", out_dir.c_str(),
-                 std::strerror(errno));
-    return 2;
+  {
+    std::error_code ec;
+    std::filesystem::create_directories(out_dir, ec);
+    if (!isDir(out_dir)) {
+      std::fprintf(stderr, "rattle_mission: cannot create output directory '%s': %s\n", out_dir.c_str(),
+                   ec ? ec.message().c_str() : "not a directory");
+      return 2;
+    }
   }
   // One run: its JSON file, its progress line; 0 when the robot reached the goal without a
   // collision or a bound excursion, 1 when not, 2 on an error (message on stderr).

@@ -292,6 +292,7 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
       rec.status = local_planner::toString(plan.status);
       rec.gamma = arr(plan.gamma);
       rec.prior_variance = arr(snap.covariance.diagonal());
+      rec.theta_hat = arr(snap.theta);
       rec.predicted_variance = arr(plan.predicted_variance);
       rec.iterations = plan.iterations;
       rec.solve_time_s = plan.solve_time_s;
@@ -522,7 +523,8 @@ std::string toJson(const RunSummary& s, int indent) {
   for (size_t i = 0; i < s.plans.size(); ++i) {
     const PlanRecord& p = s.plans[i];
     plans += std::string(i ? "," : "") + "\n" + in + "  {\"t\": " + num(p.t_s) + ", \"status\": " + str(p.status) +
-             ", \"gamma\": " + vec(p.gamma) + ", \"prior_variance\": " + vec(p.prior_variance) +
+             ", \"gamma\": " + vec(p.gamma) + ", \"theta_hat\": " + vec(p.theta_hat) +
+             ", \"prior_variance\": " + vec(p.prior_variance) +
              ", \"predicted_variance\": " + vec(p.predicted_variance) +
              ", \"achieved_variance\": " + vec(p.achieved_variance) + ", \"achieved_at_s\": " + num(p.achieved_at_s) +
              ", \"complete\": " + (p.complete ? "true" : "false") + ", \"iterations\": " + std::to_string(p.iterations) +

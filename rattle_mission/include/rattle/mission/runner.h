@@ -43,6 +43,7 @@ struct PlanRecord {
   double t_s{0.0};
   std::string status;
   std::array<double, 4> gamma{};
+  std::array<double, 4> theta_hat{};           ///< the estimate the plan was made with
   std::array<double, 4> prior_variance{};      ///< the estimator's variance at t_s
   std::array<double, 4> predicted_variance{};  ///< diag((P^-1 + F)^-1) of the plan
   std::array<double, 4> achieved_variance{};   ///< the estimator's variance at the plan's end (or when replaced)
