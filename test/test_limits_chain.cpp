@@ -186,8 +186,16 @@ TEST_F(LimitsChain, LocalPlanAtTheBoundsIsExecutedWithoutClipping) {
     std::printf("%s: largest world force %.4f of the tube's tightened limit, diag F_mm %.4g\n",
                 local_planner::toString(mode), ratio, plan.fisher_diag(0));
     EXPECT_LE(ratio, 1.0 + 1e-6) << toString(mode);
-    // At the bounds, or the test would prove nothing (the ball reaches min(exec) on its worst axis).
-    EXPECT_GE(ratio, mode == local_planner::WorldForceConstraint::kBall ? 0.9 * exec.minCoeff() / exec.maxCoeff() : 0.95);
+    // At the bounds, or the test would prove nothing: the box's largest component reaches its limit,
+    // the ball's largest force norm reaches its radius min(exec) (in any direction).
+    if (mode == local_planner::WorldForceConstraint::kBall) {
+      double norm_ratio = 0.0;
+      for (const auto& u : plan.u) norm_ratio = std::max(norm_ratio, u.head<3>().norm() / exec.minCoeff());
+      EXPECT_GE(norm_ratio, 0.95);
+      EXPECT_LE(norm_ratio, 1.0 + 1e-6);
+    } else {
+      EXPECT_GE(ratio, 0.95);
+    }
     for (size_t k = 0; k < plan.u.size(); ++k) {
       const Eigen::Quaterniond q = model::quatFromState(plan.x[k]).normalized();
       const Vec3 v = q * Vec3(plan.u[k].head<3>());  // the plan row's world force: the tube's nominal input

@@ -26,12 +26,10 @@ information:
   variant: prior_aware        # prior_aware: Gamma' diag((P^-1 + F)^-1) | plain: Gamma' diag((F + reg)^-1)
   plain_regularisation: [0.01, 10.0, 10.0, 10.0]   # plain variant only: [1/kg^2, 1/(kg m^2)^2 x3]
   weighting:                  # CovarWeight (paper, Fig. "algo"); flight values
-    mode: covariance          # none | covariance | fixed
     alpha: 2.2
     beta: 5.0
     variance_floor: [0.03, 1.0e-4, 1.0e-4, 1.0e-4]   # sigma_n on the variances of [m, Ixx, Iyy, Izz]
     gamma0: [50.0, 20.0, 20.0, 20.0]
-    fixed_gamma: [50.0, 20.0, 20.0, 20.0]            # mode fixed only
 solver:
   max_iterations: 100000
   tolerance: 1.0e-30          # Ipopt tol
