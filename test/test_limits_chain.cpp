@@ -165,13 +165,15 @@ TEST_F(LimitsChain, LocalPlanAtTheBoundsIsExecutedWithoutClipping) {
   req.override_gamma = true;  // information weight high enough that the forces go to their bounds
   req.gamma = 20.0 * ls.weighting.gamma0;
   req.force_max_world = exec;
+  // The plan's share of the tube's box (the rest is the tube's room to steer back onto the plan).
+  const Vec3 lim = ls.world_force_fraction * exec;
 
-  // Largest world force component relative to the executable limit, over the plan's nodes.
+  // Largest world force component relative to the plan's world limit, over the plan's nodes.
   auto worldRatio = [&](const local_planner::LocalPlan& p) {
     double r = 0.0;
     for (size_t k = 0; k < p.u.size(); ++k) {
       const Vec3 fw = model::quatFromState(p.x[k]).normalized() * Vec3(p.u[k].head<3>());
-      r = std::max(r, (fw.cwiseAbs().array() / exec.array()).maxCoeff());
+      r = std::max(r, (fw.cwiseAbs().array() / lim.array()).maxCoeff());
     }
     return r;
   };
@@ -181,7 +183,7 @@ TEST_F(LimitsChain, LocalPlanAtTheBoundsIsExecutedWithoutClipping) {
     local_planner::LocalPlanner lp(ls, local_planner::iss::issMeasurementModel(*sc_));
     const local_planner::LocalPlan plan = lp.plan(req);
     ASSERT_TRUE(local_planner::hasPlan(plan.status)) << local_planner::toString(plan.status) << " " << plan.message;
-    EXPECT_TRUE(plan.force_max_world.isApprox(exec, 0.0));
+    EXPECT_TRUE(plan.force_max_world.isApprox(lim, 1e-15));
     const double ratio = worldRatio(plan);
     std::printf("%s: largest world force %.4f of the tube's tightened limit, diag F_mm %.4g\n",
                 local_planner::toString(mode), ratio, plan.fisher_diag(0));
@@ -190,7 +192,7 @@ TEST_F(LimitsChain, LocalPlanAtTheBoundsIsExecutedWithoutClipping) {
     // the ball's largest force norm reaches its radius min(exec) (in any direction).
     if (mode == local_planner::WorldForceConstraint::kBall) {
       double norm_ratio = 0.0;
-      for (const auto& u : plan.u) norm_ratio = std::max(norm_ratio, u.head<3>().norm() / exec.minCoeff());
+      for (const auto& u : plan.u) norm_ratio = std::max(norm_ratio, u.head<3>().norm() / lim.minCoeff());
       EXPECT_GE(norm_ratio, 0.95);
       EXPECT_LE(norm_ratio, 1.0 + 1e-6);
     } else {

@@ -152,3 +152,30 @@ TEST(MissionRunner, PredictedVarianceIsWhatTheEstimatorAchieves) {
     EXPECT_LT(median, 2.0) << names[i];
   }
 }
+
+// Planned against applied wrench: with a Gamma high enough that the local plans push their forces to
+// the tube's executable box, the robot flies them without a single clipped force command, and the
+// applied torque follows the planned one.
+TEST(MissionRunner, PlansAtTheLimitsAreFlownUnclipped) {
+  mission::RunnerOptions o = options("iss_two_walls", 2);
+  o.weighting = model::InformationWeighting::Mode::kFixed;
+  const local_planner::LocalPlannerSettings ls = local_planner::LocalPlannerSettings::load(
+      kRoot + "/config/local_planner.yaml", model::Scenario::load(o.scenario_file).robot);
+  o.fixed_gamma = model::Theta(1e3 * ls.weighting.gamma0);
+  o.duration_s = 60.0;
+  const mission::RunSummary s = mission::runMission(o);
+  print(s);
+  ASSERT_GE(s.plans.size(), 2u);
+  double at_limit = 0.0;
+  for (const auto& p : s.plans) {
+    EXPECT_LE(p.force_limit_ratio, 1.0 + 1e-5) << "plan at t " << p.t_s;
+    at_limit = std::max(at_limit, p.force_limit_ratio);
+  }
+  EXPECT_GE(at_limit, 0.95) << "no plan used the tube's box: the test would prove nothing";
+  EXPECT_EQ(s.force_clip_fraction, 0.0);
+  EXPECT_LT(s.torque_clip_fraction, 0.01);
+  // Not asserted here: clearance. With this extreme Gamma a plan can end moving towards a wall faster
+  // than the next plan can brake (no terminal safety constraint yet); see the runner's
+  // plans[].relaxed_nodes and plan_min_clearance_m.
+  EXPECT_GT(s.torque_correlation, 0.9);
+}

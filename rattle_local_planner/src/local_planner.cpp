@@ -244,9 +244,12 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
   const int N = settings_.horizon_steps;
   const double dt = settings_.dt_s;
   out.gamma = gammaFor(req);
-  // What the tube can execute, never more than the untightened box of the robot's body limits.
+  // What the tube can execute, never more than the untightened box of the robot's body limits; the
+  // plan uses world_force_fraction of it, the rest is the tube's room to steer its nominal back
+  // onto the plan.
   const Vec3 f_world_default = settings_.defaultForceMaxWorld();
-  out.force_max_world = req.force_max_world ? req.force_max_world->cwiseMin(f_world_default) : f_world_default;
+  out.force_max_world = settings_.world_force_fraction *
+                        (req.force_max_world ? req.force_max_world->cwiseMin(f_world_default) : f_world_default);
   const bool world_limited = settings_.world_force_constraint != WorldForceConstraint::kNone;
   // Largest force norm the plan can ask at any attitude, and the acceleration available in every direction.
   const double f_norm_max =

@@ -64,6 +64,10 @@ LocalPlannerSettings LocalPlannerSettings::load(const std::string& file, const m
                       "planning_torque_max); this file keeps only limits.torque_fraction and world_force_constraint");
     }
   }
+  s.world_force_fraction = l.getPositive("world_force_fraction");
+  if (s.world_force_fraction > 1.0) {
+    l.fail("world_force_fraction", "a number in (0, 1]", std::to_string(s.world_force_fraction));
+  }
   s.torque_fraction = l.getPositive("torque_fraction");
   if (s.torque_fraction > 1.0) l.fail("torque_fraction", "a number in (0, 1]", std::to_string(s.torque_fraction));
   const std::string wfc = l.getEnum("world_force_constraint", {"world_box", "ball", "none"});

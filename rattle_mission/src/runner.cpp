@@ -96,6 +96,12 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
   model::Scenario sc = model::Scenario::load(opt.scenario_file);
   sc.seed = opt.seed;
   if (opt.weighting) sc.information.mode = *opt.weighting;
+  if (opt.fixed_gamma) {
+    if (!opt.fixed_gamma->allFinite() || (opt.fixed_gamma->array() < 0.0).any()) {
+      throw std::invalid_argument("fixed Gamma must be four finite non-negative weights");
+    }
+    sc.information.fixed_gamma = *opt.fixed_gamma;
+  }
   const std::string cfg = opt.config_dir.empty() ? model::dirName(model::dirName(opt.scenario_file)) : opt.config_dir;
 
   // ---- the cores, configured as the nodes configure them
@@ -295,6 +301,16 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
       rec.theta_hat = arr(snap.theta);
       rec.predicted_variance = arr(plan.predicted_variance);
       rec.iterations = plan.iterations;
+      rec.relaxed_nodes = plan.relaxed_nodes;
+      rec.plan_min_clearance_m = std::numeric_limits<double>::infinity();
+      for (const auto& xk : plan.x) {
+        rec.plan_min_clearance_m = std::min(rec.plan_min_clearance_m, world.clearance(xk.segment<3>(model::kPos)));
+      }
+      for (size_t k = 0; k < plan.u.size() && k < plan.x.size(); ++k) {
+        const Vec3 f_world = model::quatFromState(plan.x[k]).normalized() * Vec3(plan.u[k].head<3>());
+        rec.force_limit_ratio =
+            std::max(rec.force_limit_ratio, (f_world.cwiseAbs().array() / plan.force_max_world.array()).maxCoeff());
+      }
       rec.solve_time_s = plan.solve_time_s;
       if (local_planner::hasPlan(plan.status)) {
         selector.setLocalPlan(fromLocalPlan(plan));
@@ -529,6 +545,9 @@ std::string toJson(const RunSummary& s, int indent) {
              ", \"achieved_variance\": " + vec(p.achieved_variance) + ", \"achieved_at_s\": " + num(p.achieved_at_s) +
              ", \"complete\": " + (p.complete ? "true" : "false") + ", \"iterations\": " + std::to_string(p.iterations) +
              ", \"solve_time_s\": " + num(p.solve_time_s) + ", \"torque_correlation\": " + num(p.torque_correlation) +
+             ", \"force_limit_ratio\": " + num(p.force_limit_ratio) +
+             ", \"plan_min_clearance_m\": " + num(p.plan_min_clearance_m) +
+             ", \"relaxed_nodes\": " + std::to_string(p.relaxed_nodes) +
              "}";
   }
   plans += s.plans.empty() ? "]" : "\n" + in + "]";

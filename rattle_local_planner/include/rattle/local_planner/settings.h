@@ -59,6 +59,9 @@ struct LocalPlannerSettings {
   Vec3 force_max_body{model::RobotDescription().planning_force_max};    ///< N
   Vec3 torque_max_body{model::RobotDescription().planning_torque_max};  ///< N m
   double torque_fraction{1.0};  ///< share of the robot's planning torque the plan may use, (0, 1]
+  /// Share of the tube's executable world force box the plan may use, (0, 1]: the rest lets the
+  /// tube's nominal MPC steer back onto the plan (the tube's guarantee is about its nominal).
+  double world_force_fraction{1.0};
   WorldForceConstraint world_force_constraint{WorldForceConstraint::kWorldBox};
   Vec3 velocity_max_world{Vec3::Constant(0.1)}; ///< m/s at the nodes
   Vec3 omega_max_body{Vec3::Constant(0.1745)};  ///< rad/s at the nodes

@@ -26,6 +26,8 @@ struct RunnerOptions {
   unsigned int seed{1};    ///< drives the simulator's noise and the global planner's sampler
   /// Replaces the scenario's information_weighting mode when set.
   std::optional<model::InformationWeighting::Mode> weighting;
+  /// Replaces the scenario's fixed Gamma (used in mode fixed) when set.
+  std::optional<model::Theta> fixed_gamma;
   /// Stop once the robot is in the goal region at rest (position and velocity tolerances).
   bool stop_at_goal{true};
   /// Mission time limit (s); <= 0: the scenario's duration.
@@ -52,6 +54,13 @@ struct PlanRecord {
   int iterations{0};
   double solve_time_s{0.0};
   double torque_correlation{0.0};  ///< Pearson correlation of applied and planned torque over the plan (all axes)
+  /// Largest planned world force component over the plan relative to the world limit it was given
+  /// (the tube's executable box): 1 = the plan uses all the tube can execute.
+  double force_limit_ratio{0.0};
+  /// Smallest clearance of the robot's sphere over the plan's nodes in the true world (m), and the
+  /// nodes whose clearance the planner relaxed because the start state could not meet it.
+  double plan_min_clearance_m{0.0};
+  int relaxed_nodes{0};
 };
 
 /// Per-run summary (the ROS demo's summary.json uses the same names, with runner "ros").
