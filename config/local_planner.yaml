@@ -14,8 +14,8 @@ weights:               # diagonal Q on the error against the global plan, R on t
 limits:                      # force and torque boxes: the robot file's planning limits (docs/limits.md)
   world_force_constraint: world_box  # world_box: |R(q_k) F_k| <= the tube's executable world limit per axis
                                      # | ball: |F_k| <= its smallest axis | none: body box only
-  world_force_fraction: 0.9          # the plan uses this share of the tube's executable world box; the rest
-                                     # lets the tube's nominal steer back onto the plan (docs/limits.md)
+  world_force_fraction: 1.0          # share of the tube's executable world box the plan may use (docs/limits.md:
+                                     # 0.9 measured: no safer, astronaut seed 18 touched by 4.3 mm)
   torque_fraction: 0.9               # torque box = this * robot planning_torque_max: the attitude control
                                      # applies the planned torque as feed-forward and adds its feedback, so
                                      # 10 % per axis is left for the feedback (docs/limits.md)

@@ -15,8 +15,8 @@ weights:               # diagonal Q on the error against the global plan, R on t
   terminal_scale: 10.0              # Q_N = terminal_scale Q
 limits:
   world_force_constraint: world_box  # force and torque boxes come from the robot file (docs/limits.md)
-  world_force_fraction: 0.9          # the plan uses this share of the tube's executable world box; the rest
-                                     # lets the tube's nominal steer back onto the plan (docs/limits.md)
+  world_force_fraction: 1.0          # share of the tube's executable world box the plan may use (docs/limits.md:
+                                     # 0.9 measured: no safer, astronaut seed 18 touched by 4.3 mm)
   torque_fraction: 1.0
   velocity_max_world: [0.1, 0.1, 0.1]      # m/s at the nodes
   omega_max_body: [0.1745, 0.1745, 0.1745] # rad/s at the nodes (nominal flight limit)
