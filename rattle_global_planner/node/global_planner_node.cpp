@@ -107,17 +107,11 @@ class GlobalPlannerNode {
 
   // The tube's executable world force at its current estimate sets the next plans' primitives.
   void onTubeStatus(const rattle::TubeStatus& m) {
-    if (m.status != rattle::TubeStatus::OK && m.status != rattle::TubeStatus::REDUCED_COVERAGE &&
-        m.status != rattle::TubeStatus::QP_NOT_OPTIMAL) {
-      return;  // no certified tube: keep the previous primitives
-    }
-    const Vec3 tightened(m.tightened_force_max[0], m.tightened_force_max[1], m.tightened_force_max[2]);
-    if (!tightened.allFinite() || !(tightened.array() > 0.0).all() || !std::isfinite(m.mass_hat) ||
-        !(m.mass_hat > 0.0) || !std::isfinite(m.mass_sigma) || m.mass_sigma < 0.0 || !(m.coverage_sigma >= 0.0)) {
-      return reject("tube status", "executable force limit or estimate not usable");
-    }
-    const double f = model::primitiveForceMagnitude(tightened, m.mass_hat, m.mass_sigma, m.coverage_sigma,
-                                                    settings_.primitive_force_fraction);
+    const model::TubeReport tube = msgs::fromMsg(m);
+    if (!tube.certified) return;  // no certified tube: keep the previous primitives
+    const std::string problem = tube.problem();
+    if (!problem.empty()) return reject("tube status", problem);
+    const double f = model::primitiveForce(tube, settings_.primitive_force_fraction);
     std::string why;
     if (!manager_->setPrimitiveForce(f, &why)) return reject("tube status", why);
     if (!have_tube_status_) {

@@ -174,21 +174,13 @@ class LocalPlannerNode {
   // What the tube can execute now (its nominal input box F_max - h_Z(K) per world axis) and its
   // position extents Z (the plan keeps them as extra margin: the robust world of the glue).
   void onTubeStatus(const rattle::TubeStatus& m) {
-    if (m.status != rattle::TubeStatus::OK && m.status != rattle::TubeStatus::REDUCED_COVERAGE &&
-        m.status != rattle::TubeStatus::QP_NOT_OPTIMAL) {
-      return;  // no certified tube: the last usable limit ages out
-    }
-    const Vec3 f(m.tightened_force_max[0], m.tightened_force_max[1], m.tightened_force_max[2]);
-    const Vec3 z(m.z_position[0], m.z_position[1], m.z_position[2]);
+    const model::TubeReport tube = msgs::fromMsg(m);
+    if (!tube.certified) return;  // no certified tube: the last usable limit ages out
+    const std::string problem = tube.problem();
     std::lock_guard<std::mutex> lk(mu_);
-    if (!f.allFinite() || !(f.array() > 0.0).all()) {
-      return rejects_.reject("tube status", "tightened force limit not positive and finite");
-    }
-    if (!z.allFinite() || (z.array() < 0.0).any() || z.maxCoeff() > 1.0) {
-      return rejects_.reject("tube status", "position extents not finite, negative or above 1 m");
-    }
-    tube_force_max_world_ = f;
-    tube_extent_world_ = z;
+    if (!problem.empty()) return rejects_.reject("tube status", problem);
+    tube_force_max_world_ = tube.executable_force_world_N;
+    tube_extent_world_ = tube.z_extent_world_m;
     tube_stamp_ = m.header.stamp.isZero() ? ros::Time::now() : m.header.stamp;
     have_tube_ = true;
   }

@@ -99,18 +99,25 @@ int main(int argc, char** argv) {
   }
   // One run: its JSON file, its progress line; 0 when the robot reached the goal without a
   // collision or a bound excursion, 1 when not, 2 on an error (message on stderr).
-  auto runOne = [&](size_t n, std::string* file) -> int {
+  // Output names: <scenario>_<weighting>_seed<n>.json (and _trace.csv).
+  std::vector<std::string> stems(seeds.size());
+  {
+    const model::Scenario sc = model::Scenario::load(base.scenario_file);
+    const std::string weighting = base.weighting ? model::toString(*base.weighting) : model::toString(sc.information.mode);
+    for (size_t n = 0; n < seeds.size(); ++n) {
+      stems[n] = out_dir + "/" + sc.name + "_" + weighting + "_seed" + std::to_string(seeds[n]);
+    }
+  }
+  auto runOne = [&](size_t n) -> int {
     mission::RunnerOptions o = base;
     o.seed = seeds[n];
-    const model::Scenario sc = model::Scenario::load(o.scenario_file);
-    const std::string weighting = o.weighting ? model::toString(*o.weighting) : model::toString(sc.information.mode);
-    *file = out_dir + "/" + sc.name + "_" + weighting + "_seed" + std::to_string(o.seed) + ".json";
-    if (trace) o.trace_csv = out_dir + "/" + sc.name + "_" + weighting + "_seed" + std::to_string(o.seed) + "_trace.csv";
+    const std::string file = stems[n] + ".json";
+    if (trace) o.trace_csv = stems[n] + "_trace.csv";
     try {
       const mission::RunSummary s =
           mission::runMission(o, verbose ? [](const std::string& m) { std::printf("%s\n", m.c_str()); }
                                          : std::function<void(const std::string&)>());
-      mission::writeFileAtomically(*file, mission::toJson(s) + "\n");
+      mission::writeFileAtomically(file, mission::toJson(s) + "\n");
       const bool ok = s.goal_reached && s.collisions == 0 && !s.left_bounds;
       std::printf("[%zu/%zu] %s %s seed %u: %s in %.1f s, clearance %+.4f m, %d local plans, m %.3f (sigma %.3f), "
                   "Izz %.4f (sigma %.4f), %.1f s wall (%.0fx real time)\n",
@@ -126,11 +133,10 @@ int main(int argc, char** argv) {
     }
   };
   const auto wall0 = std::chrono::steady_clock::now();
-  std::vector<std::string> files(seeds.size());
   std::vector<int> status(seeds.size(), 2);
   if (jobs <= 1) {
     for (size_t n = 0; n < seeds.size(); ++n) {
-      status[n] = runOne(n, &files[n]);
+      status[n] = runOne(n);
       if (status[n] == 2) return 2;
     }
   } else {
@@ -148,10 +154,7 @@ int main(int argc, char** argv) {
           error = true;
           break;
         }
-        if (pid == 0) {
-          std::string f;
-          std::_Exit(runOne(next, &f));
-        }
+        if (pid == 0) std::_Exit(runOne(next));
         children[pid] = next++;
       }
       if (children.empty()) break;
@@ -161,10 +164,6 @@ int main(int argc, char** argv) {
       const size_t n = children[done];
       children.erase(done);
       status[n] = WIFEXITED(st) ? WEXITSTATUS(st) : 2;
-      const model::Scenario sc = model::Scenario::load(base.scenario_file);
-      files[n] = out_dir + "/" + sc.name + "_" +
-                 (base.weighting ? model::toString(*base.weighting) : model::toString(sc.information.mode)) + "_seed" +
-                 std::to_string(seeds[n]) + ".json";
       if (status[n] == 2) error = true;
     }
     if (error) return 2;
@@ -173,13 +172,14 @@ int main(int argc, char** argv) {
   std::string all = "[";
   for (size_t n = 0; n < seeds.size(); ++n) {
     failures += status[n] == 0 ? 0 : 1;
-    std::ifstream f(files[n]);
+    const std::string file = stems[n] + ".json";
+    std::ifstream f(file);
     std::stringstream ss;
     ss << f.rdbuf();
     std::string text = ss.str();
     while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
     if (text.empty()) {
-      std::fprintf(stderr, "rattle_mission: run file '%s' missing\n", files[n].c_str());
+      std::fprintf(stderr, "rattle_mission: run file '%s' missing\n", file.c_str());
       return 2;
     }
     all += (n ? ",\n" : "\n") + text;

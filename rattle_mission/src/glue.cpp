@@ -142,6 +142,21 @@ ComposedWrench composeWrench(const Vec3& force_world, const Eigen::Quaterniond& 
   return w;
 }
 
+model::TubeReport tubeReport(const tube_mpc::TubeMpc& mpc) {
+  model::TubeReport r;
+  if (!mpc.hasModel()) return r;
+  const tube_mpc::TubeModel& m = mpc.model();
+  r.certified = m.status == tube_mpc::TubeUpdateStatus::kOk || m.status == tube_mpc::TubeUpdateStatus::kReducedCoverage;
+  for (int a = 0; a < 3; ++a) {
+    r.executable_force_world_N(a) = m.axis[a].tightened_force_max_N;
+    r.z_extent_world_m(a) = m.axis[a].mrpi.extent(0);
+  }
+  r.mass_hat_kg = m.mass_hat_kg;
+  r.mass_sigma_kg = m.mass_sigma_kg;
+  r.coverage_sigma = m.coverage_sigma;
+  return r;
+}
+
 model::World robustWorld(const model::World& world, const Vec3& z_extent_world) {
   model::World w = world;
   const Vec3 z = z_extent_world.cwiseAbs();

@@ -180,16 +180,6 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
   }
   Vec3 nominal_world = Vec3::Zero();
 
-  auto tubeUsable = [&] {
-    return mpc.hasModel() && (mpc.model().status == tube_mpc::TubeUpdateStatus::kOk ||
-                              mpc.model().status == tube_mpc::TubeUpdateStatus::kReducedCoverage);
-  };
-  auto tightenedWorld = [&] {
-    Vec3 f;
-    for (int a = 0; a < 3; ++a) f(a) = mpc.model().axis[a].tightened_force_max_N;
-    return f;
-  };
-
   auto closePlan = [&](double t_now, const model::Mat4& P, bool complete) {
     if (open_plan < 0) return;
     PlanRecord& r = out.plans[static_cast<size_t>(open_plan)];
@@ -224,11 +214,9 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
       mpc.offerEstimate(t, snap.theta(0), snap.covariance(0, 0));
       std::string why;
       gpm.setMass(snap.theta(0), &why);
-      if (tubeUsable()) {  // the tube's executable limit sets the next global plans' primitives
-        const tube_mpc::TubeModel& tm = mpc.model();
-        gpm.setPrimitiveForce(model::primitiveForceMagnitude(tightenedWorld(), tm.mass_hat_kg, tm.mass_sigma_kg,
-                                                             tm.coverage_sigma, gs.primitive_force_fraction),
-                              &why);
+      const model::TubeReport tube = tubeReport(mpc);
+      if (tube.problem().empty()) {  // the tube's executable limit sets the next global plans' primitives
+        gpm.setPrimitiveForce(model::primitiveForce(tube, gs.primitive_force_fraction), &why);
       }
       for (int i = 0; i < 4; ++i) {
         if (out.time_to_precision_s[i] < 0.0 && snap.covariance(i, i) <= alpha * floor(i)) out.time_to_precision_s[i] = t;
@@ -278,11 +266,13 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
       req.covariance = snap.covariance;
       req.reference = &global_ref;
       req.motion_tracked_s = t;  // the estimator tracks the motion from the first sample at t = 0
-      Vec3 z_extent;
-      for (int a = 0; a < 3; ++a) z_extent(a) = mpc.hasModel() ? mpc.model().axis[a].mrpi.extent(0) : 0.0;
+      // The tube's report, as the local planner node receives it: its Z as margin, its executable box.
+      const model::TubeReport tube = tubeReport(mpc);
+      const bool tube_usable = tube.problem().empty();
+      const Vec3 z_extent = tube_usable ? tube.z_extent_world_m : Vec3::Zero();
       out.max_z_extent_m = std::max(out.max_z_extent_m, z_extent.norm());
       req.world = robustWorld(world, z_extent);
-      if (tubeUsable()) req.force_max_world = tightenedWorld();  // what the tube can execute now
+      if (tube_usable) req.force_max_world = tube.executable_force_world_N;
       const local_planner::LocalPlan plan = lp.plan(req);
       closePlan(t, snap.covariance, open_plan >= 0 && t >= out.plans[static_cast<size_t>(open_plan)].t_s + T_l - 1e-9);
       ++out.local_plans;

@@ -44,6 +44,25 @@ double primitiveForceMagnitude(const Vec3& executable_force_max_world_N, double 
   return fraction * executable_force_max_world_N.minCoeff() * mass_hat_kg / m_high;
 }
 
+std::string TubeReport::problem() const {
+  if (!certified) return "no certified tube";
+  if (!executable_force_world_N.allFinite() || !(executable_force_world_N.array() > 0.0).all()) {
+    return "executable force limit not positive and finite";
+  }
+  if (!z_extent_world_m.allFinite() || (z_extent_world_m.array() < 0.0).any() || z_extent_world_m.maxCoeff() > 1.0) {
+    return "position extents not finite, negative or above 1 m";
+  }
+  if (!std::isfinite(mass_hat_kg) || !(mass_hat_kg > 0.0) || !std::isfinite(mass_sigma_kg) || mass_sigma_kg < 0.0 ||
+      !(coverage_sigma >= 0.0) || !std::isfinite(coverage_sigma)) {
+    return "mass estimate not usable";
+  }
+  return "";
+}
+
+double primitiveForce(const TubeReport& r, double fraction) {
+  return primitiveForceMagnitude(r.executable_force_world_N, r.mass_hat_kg, r.mass_sigma_kg, r.coverage_sigma, fraction);
+}
+
 bool forceWithinLimits(const Vec3& f_world_N, const Eigen::Quaterniond& q_world_body, const Vec3& force_max_world_N,
                        const Vec3& force_max_body_N, double tol_N) {
   const Vec3 f_body = q_world_body.normalized().conjugate() * f_world_N;

@@ -59,3 +59,26 @@ TEST(Limits, ForceWithinLimitsChecksWorldAndBodyAxes) {
   EXPECT_TRUE(forceWithinLimits(Vec3(0.07, 0.07, 0.0), q, world, Vec3(0.1, 0.15, 0.15)));
   EXPECT_FALSE(forceWithinLimits(Vec3(0.07, 0.07, 0.0), q, world, Vec3(0.098, 0.15, 0.15)));
 }
+
+TEST(Limits, TubeReportIsUsableOnlyWhenCertifiedAndInRange) {
+  rattle::model::TubeReport r;
+  EXPECT_EQ(r.problem(), "no certified tube");
+  r.certified = true;
+  r.executable_force_world_N = rattle::model::Vec3::Constant(0.084);
+  r.z_extent_world_m = rattle::model::Vec3::Constant(0.001);
+  r.mass_hat_kg = 9.6;
+  r.mass_sigma_kg = 0.07;
+  r.coverage_sigma = 2.0;
+  EXPECT_EQ(r.problem(), "");
+  // The primitive is the same derivation as primitiveForceMagnitude of the report's values.
+  EXPECT_DOUBLE_EQ(rattle::model::primitiveForce(r, 1.0), 0.084 * 9.6 / (9.6 + 2.0 * 0.07));
+  rattle::model::TubeReport bad = r;
+  bad.executable_force_world_N(1) = 0.0;
+  EXPECT_NE(bad.problem().find("force"), std::string::npos);
+  bad = r;
+  bad.z_extent_world_m(2) = std::nan("");
+  EXPECT_NE(bad.problem().find("extents"), std::string::npos);
+  bad = r;
+  bad.mass_sigma_kg = -1.0;
+  EXPECT_NE(bad.problem().find("mass"), std::string::npos);
+}

@@ -124,5 +124,19 @@ bool allFinite(const rattle::ParameterEstimate& m) {
   return true;
 }
 
+model::TubeReport fromMsg(const rattle::TubeStatus& m) {
+  model::TubeReport r;
+  r.certified = m.status == rattle::TubeStatus::OK || m.status == rattle::TubeStatus::REDUCED_COVERAGE ||
+                m.status == rattle::TubeStatus::QP_NOT_OPTIMAL;
+  for (int a = 0; a < 3; ++a) {
+    r.executable_force_world_N(a) = m.tightened_force_max[a];
+    r.z_extent_world_m(a) = m.z_position[a];
+  }
+  r.mass_hat_kg = m.mass_hat;
+  r.mass_sigma_kg = m.mass_sigma;
+  r.coverage_sigma = m.coverage_sigma;
+  return r;
+}
+
 }  // namespace msgs
 }  // namespace rattle

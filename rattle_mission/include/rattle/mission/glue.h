@@ -12,9 +12,11 @@
 
 #include "rattle/global_planner/plan.h"
 #include "rattle/local_planner/local_planner.h"
+#include "rattle/model/limits.h"
 #include "rattle/model/trajectory.h"
 #include "rattle/model/world.h"
 #include "rattle/tube_mpc/attitude_control.h"
+#include "rattle/tube_mpc/tube_mpc.h"
 
 namespace rattle {
 namespace mission {
@@ -91,6 +93,9 @@ struct ComposedWrench {
 ComposedWrench composeWrench(const Vec3& force_world, const Eigen::Quaterniond& q_world_body, const Vec3& omega_body,
                              const model::TrajectoryPoint& attitude_ref, const tube_mpc::AttitudeControlGains& gains,
                              const Vec3& inertia_diag_hat, const WrenchLimits& limits);
+
+/// The tube MPC's report to the planners (what rattle/TubeStatus carries on the graph).
+model::TubeReport tubeReport(const tube_mpc::TubeMpc& mpc);
 
 /// The world the local planner plans in, robust to the tube: the robot's centre stays within the
 /// tube's position extents z_extent_world (per world axis, m) of the nominal, so every obstacle is

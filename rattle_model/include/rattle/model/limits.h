@@ -18,6 +18,8 @@
 ///        is inside the tightened box, with a fraction left for the local plan's excitation.
 ///
 /// Pure functions; throw std::invalid_argument on non-positive or non-finite limits.
+#include <string>
+
 #include "rattle/model/types.h"
 
 namespace rattle {
@@ -41,6 +43,24 @@ double forceBallRadius(const Vec3& force_max_world_N);
 /// information-seeking excitation and to tracking).
 double primitiveForceMagnitude(const Vec3& executable_force_max_world_N, double mass_hat_kg, double mass_sigma_kg,
                                double sigma_multiplier, double fraction);
+
+/// What the tube MPC reports to the planners above it (rattle/TubeStatus on the graph, the tube
+/// MPC's model in the in-process runner): what it can execute at the current estimate and how far
+/// the robot may be from its nominal.
+struct TubeReport {
+  bool certified{false};                       ///< a certified tube is in use (full or reduced coverage)
+  Vec3 executable_force_world_N{Vec3::Zero()};  ///< nominal input box F_max - h_Z(K) per world axis
+  Vec3 z_extent_world_m{Vec3::Zero()};          ///< position extents of Z per world axis
+  double mass_hat_kg{0.0};
+  double mass_sigma_kg{0.0};
+  double coverage_sigma{0.0};                   ///< multiplier k' of sigma that W covers
+  /// Why the report cannot be used ("" when it can): not certified, or a value out of range.
+  std::string problem() const;
+};
+
+/// The global planner's primitive magnitude for a usable report (primitiveForceMagnitude of its
+/// executable box and mass estimate).
+double primitiveForce(const TubeReport& report, double fraction);
 
 /// True when the world force f_world, held at attitude q_world_body, is inside the per-world-axis
 /// box and its body components inside the body box (with tolerance tol_N on each).

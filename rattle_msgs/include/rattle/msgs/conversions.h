@@ -16,7 +16,9 @@
 #include <rattle/EllipsoidObstacleArray.h>
 #include <rattle/ParameterEstimate.h>
 #include <rattle/Trajectory.h>
+#include <rattle/TubeStatus.h>
 
+#include "rattle/model/limits.h"
 #include "rattle/model/types.h"
 #include "rattle/model/world.h"
 
@@ -50,6 +52,9 @@ void fromMsg(const rattle::ParameterEstimate& m, model::Theta* theta, model::Mat
 /// Wrench [F_body, tau_body].
 geometry_msgs::WrenchStamped toWrenchMsg(const model::Input& u, const ros::Time& stamp, const std::string& frame);
 model::Input fromMsg(const geometry_msgs::WrenchStamped& m);
+
+/// The tube's report to the planners (certified: status OK, REDUCED_COVERAGE or QP_NOT_OPTIMAL).
+model::TubeReport fromMsg(const rattle::TubeStatus& m);
 
 /// True when every number in the message is finite.
 bool allFinite(const nav_msgs::Odometry& m);
