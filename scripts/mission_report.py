@@ -34,15 +34,16 @@ def med(v):
     return statistics.median(v) if v else float("nan")
 
 
-def ratios(runs, weighted_only=True):
+def ratios(runs, weighted_only=True, num="achieved_variance", den="predicted_variance"):
+    """num / den per parameter over the complete plans (with the weight on, if weighted_only)."""
     out = [[] for _ in range(4)]
     pairs = [[] for _ in range(4)]
     for r in runs:
         for p in r.get("plans", []):
-            if not p.get("complete"):
+            if not p.get("complete") or num not in p or den not in p:
                 continue
             for i in range(4):
-                pv, av = p["predicted_variance"][i], p["achieved_variance"][i]
+                pv, av = p[den][i], p[num][i]
                 if pv is None or av is None or not pv > 0 or not av > 0:
                     continue
                 if weighted_only and not p["gamma"][i] > 0:
@@ -90,6 +91,12 @@ def main():
         print("  achieved/predicted variance, median (plans): weight on " +
               ", ".join("%s %.2f (%d)" % (NAMES[i], med(rw[i]), len(rw[i])) for i in range(4)) +
               "; all plans " + ", ".join("%s %.2f (%d)" % (NAMES[i], med(ra[i]), len(ra[i])) for i in range(4)))
+        # Where the gap is: the plan against its flight (the information model on the motion as
+        # flown), and the flight against the estimator.
+        fp, _ = ratios(rs, True, "flown_variance", "predicted_variance")
+        af, _ = ratios(rs, True, "achieved_variance", "flown_variance")
+        print("  weight on, median: flown/predicted " + ", ".join("%s %.2f" % (NAMES[i], med(fp[i])) for i in range(4)) +
+              "; achieved/flown " + ", ".join("%s %.2f" % (NAMES[i], med(af[i])) for i in range(4)))
         print("  NEES median %.2f (4 parameters: 3.36 expected)" % med([r["nees"] for r in rs]))
     if a.plot:
         import matplotlib

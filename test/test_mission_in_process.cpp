@@ -131,14 +131,18 @@ TEST(MissionRunner, ScenarioWeightingReachesTheLocalPlanner) {
 // the end of each plan, diag((P^-1 + F)^-1), against the estimator's variance there, median over
 // the plans flown over their whole horizon with the weights on (fixed Gamma: every plan), seeds 1-3.
 TEST(MissionRunner, PredictedVarianceIsWhatTheEstimatorAchieves) {
-  std::vector<double> ratio[4];
+  std::vector<double> ratio[4], model_ratio[4];
   for (unsigned int seed = 1; seed <= 3; ++seed) {
     mission::RunnerOptions o = options("iss_two_walls", seed);
     o.weighting = model::InformationWeighting::Mode::kFixed;
     const mission::RunSummary s = mission::runMission(o);
     for (const auto& p : s.plans) {
       if (!p.complete) continue;
-      for (int i = 0; i < 4; ++i) ratio[i].push_back(p.achieved_variance[i] / p.predicted_variance[i]);
+      for (int i = 0; i < 4; ++i) {
+        ratio[i].push_back(p.achieved_variance[i] / p.predicted_variance[i]);
+        ASSERT_GT(p.flown_variance[i], 0.0) << "plan at t " << p.t_s;
+        model_ratio[i].push_back(p.achieved_variance[i] / p.flown_variance[i]);
+      }
     }
   }
   const char* names[4] = {"m", "Ixx", "Iyy", "Izz"};
@@ -150,6 +154,12 @@ TEST(MissionRunner, PredictedVarianceIsWhatTheEstimatorAchieves) {
                 ratio[i].size(), ratio[i].front(), ratio[i].back());
     EXPECT_GT(median, 0.5) << names[i];
     EXPECT_LT(median, 2.0) << names[i];
+    // The information model itself, on the motion as flown, is the estimator's.
+    std::sort(model_ratio[i].begin(), model_ratio[i].end());
+    const double model_median = model_ratio[i][model_ratio[i].size() / 2];
+    std::printf("achieved / flown variance %s: median %.3f\n", names[i], model_median);
+    EXPECT_GT(model_median, 0.5) << names[i];
+    EXPECT_LT(model_median, 2.0) << names[i];
   }
 }
 

@@ -14,6 +14,7 @@
 #include "rattle/estimator/settings.h"
 #include "rattle/global_planner/replan_manager.h"
 #include "rattle/global_planner/settings.h"
+#include "rattle/local_planner/information.h"
 #include "rattle/local_planner/local_planner.h"
 #include "rattle/local_planner/settings.h"
 #include "rattle/mission/glue.h"
@@ -180,9 +181,25 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
   }
   Vec3 nominal_world = Vec3::Zero();
 
+  // The open plan as flown (flown_variance): true states at its nodes, applied wrench per step.
+  struct Flown {
+    double t0{0.0};
+    model::Theta theta;
+    model::Mat4 P;
+    local_planner::FisherModel fm;
+    std::vector<model::State> x;
+    std::vector<model::Input> u;
+    model::Input u_sum{model::Input::Zero()};
+    double u_time{0.0};
+  } flown;
+  const model::MeasurementModel measurement = es.measurementModel();
   auto closePlan = [&](double t_now, const model::Mat4& P, bool complete) {
     if (open_plan < 0) return;
     PlanRecord& r = out.plans[static_cast<size_t>(open_plan)];
+    if (flown.u.size() >= 1) {
+      const model::Mat4 F = local_planner::planFisher(flown.x, flown.u, flown.theta, ls.dt_s, flown.fm);
+      r.flown_variance = arr((flown.P.inverse() + F).inverse().diagonal());
+    }
     r.achieved_variance = arr(P.diagonal());
     r.achieved_at_s = t_now;
     r.complete = complete;
@@ -307,6 +324,11 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
         out.plans.push_back(rec);
         open_plan = static_cast<int>(out.plans.size()) - 1;
         torque_corr_plan = Correlation();
+        flown = Flown();
+        flown.t0 = t;
+        flown.theta = snap.theta;
+        flown.P = snap.covariance;
+        flown.fm = local_planner::FisherModel::make(measurement, snap.theta, ls.dt_s, ls.horizon_steps, t);
       } else {
         selector.setLocalPlan(fallbackSegment(selector.globalPlan(), s.r_world, t, ls.horizon_steps, ls.dt_s));
         out.plans.push_back(rec);
@@ -340,6 +362,21 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
                                            snap.theta.tail<3>(), limits);
     const model::Input applied = sim.applyCommand(w.u_body);
     est.addWrench(t, applied);
+    if (open_plan >= 0 && static_cast<int>(flown.u.size()) < ls.horizon_steps) {
+      const double node_t = flown.t0 + static_cast<double>(flown.x.size()) * ls.dt_s;
+      if (flown.x.empty() || t >= node_t - 0.5 * dt) {
+        if (!flown.x.empty()) {
+          flown.u.push_back(flown.u_sum / std::max(flown.u_time, 1e-12));
+          flown.u_sum.setZero();
+          flown.u_time = 0.0;
+        }
+        if (static_cast<int>(flown.u.size()) < ls.horizon_steps || flown.x.size() == flown.u.size()) {
+          flown.x.push_back(sim.trueState());
+        }
+      }
+      flown.u_sum += applied * dt;
+      flown.u_time += dt;
+    }
     ++wrench_count;
     force_clips += w.force_clipped ? 1 : 0;
     torque_clips += w.torque_clipped ? 1 : 0;
@@ -532,7 +569,7 @@ std::string toJson(const RunSummary& s, int indent) {
              ", \"gamma\": " + vec(p.gamma) + ", \"theta_hat\": " + vec(p.theta_hat) +
              ", \"prior_variance\": " + vec(p.prior_variance) +
              ", \"predicted_variance\": " + vec(p.predicted_variance) +
-             ", \"achieved_variance\": " + vec(p.achieved_variance) + ", \"achieved_at_s\": " + num(p.achieved_at_s) +
+             ", \"achieved_variance\": " + vec(p.achieved_variance) + ", \"flown_variance\": " + vec(p.flown_variance) + ", \"achieved_at_s\": " + num(p.achieved_at_s) +
              ", \"complete\": " + (p.complete ? "true" : "false") + ", \"iterations\": " + std::to_string(p.iterations) +
              ", \"solve_time_s\": " + num(p.solve_time_s) + ", \"torque_correlation\": " + num(p.torque_correlation) +
              ", \"force_limit_ratio\": " + num(p.force_limit_ratio) +

@@ -49,6 +49,11 @@ struct PlanRecord {
   std::array<double, 4> prior_variance{};      ///< the estimator's variance at t_s
   std::array<double, 4> predicted_variance{};  ///< diag((P^-1 + F)^-1) of the plan
   std::array<double, 4> achieved_variance{};   ///< the estimator's variance at the plan's end (or when replaced)
+  /// diag((P^-1 + F_flown)^-1): the planner's information model (same estimate, same measurement
+  /// model) evaluated on the motion as flown, the true states at the plan's nodes and the applied
+  /// wrench averaged over each plan step. Predicted against flown separates what the plan promised
+  /// from what the flight delivered; flown against achieved checks the information model itself.
+  std::array<double, 4> flown_variance{};
   double achieved_at_s{0.0};
   bool complete{false};  ///< flown over its whole horizon (not replaced early, mission not ended)
   int iterations{0};
