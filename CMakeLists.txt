@@ -37,6 +37,10 @@ endif()
 
 include(cmake/rattle_helpers.cmake)
 
+# Test support (allocation counter, benchmark JSON): for test and benchmark programs only, never a library.
+add_library(rattle_test_support INTERFACE)
+target_include_directories(rattle_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/test/support/include)
+
 # Dependencies flow one way: model <- components <- nodes <- launch.
 add_subdirectory(rattle_model)
 if(NOT RATTLE_CORES_ONLY)

@@ -1,8 +1,8 @@
 # Helpers shared by the component CMakeLists. Each component calls:
 #   rattle_add_core(<target> SOURCES ... [DEPS ...])   ROS-free core library (checked: no ROS header)
-#   rattle_add_gtest(<target> SOURCES ... [DEPS ...])  gtest of a core (no roscore)
+#   rattle_add_gtest(<target> SOURCES ... [DEPS ...])  gtest of a core (no roscore); links rattle_test_support
 #   rattle_add_node(<target> SOURCES ... [DEPS ...])   ROS node (skipped when RATTLE_CORES_ONLY)
-#   rattle_add_benchmark(<target> SOURCES ... [DEPS ...])  benchmark program run by `make bench`
+#   rattle_add_benchmark(<target> SOURCES ... [DEPS ...])  benchmark program run by `make bench`; links rattle_test_support
 
 set(RATTLE_ROS_HEADER_REGEX
   "#[ \t]*include[ \t]*[<\"](ros/|tf2_ros/|tf2_geometry_msgs/|rosbag/|std_msgs/|geometry_msgs/|nav_msgs/|sensor_msgs/|visualization_msgs/|rosgraph_msgs/|std_srvs/|rattle/[A-Z][A-Za-z]*\\.h)")
@@ -54,6 +54,7 @@ function(rattle_add_gtest target)
     endif()
   endif()
   if(TARGET ${target})
+    target_link_libraries(${target} rattle_test_support)
     target_compile_definitions(${target} PRIVATE RATTLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endif()
 endfunction()
@@ -74,7 +75,7 @@ endfunction()
 function(rattle_add_benchmark target)
   cmake_parse_arguments(A "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${target} ${A_SOURCES})
-  target_link_libraries(${target} ${A_DEPS} Threads::Threads)
+  target_link_libraries(${target} ${A_DEPS} rattle_test_support Threads::Threads)
   target_compile_definitions(${target} PRIVATE RATTLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/rattle_bench)
 endfunction()

@@ -12,7 +12,7 @@ target_link_directories(rattle_global_planner PUBLIC ${OMPL_LIBRARY_DIRS})
 
 
 rattle_add_benchmark(rattle_bench_global_planner
-  SOURCES test/bench_global_planner.cpp
+  SOURCES bench/bench_global_planner.cpp
   DEPS rattle_global_planner)
 
 rattle_add_gtest(rattle_global_planner_test

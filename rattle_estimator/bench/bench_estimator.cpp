@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "../test/estimator_test_support.h"
-#include "rattle/model/alloc_counter.h"  // counts heap allocations in the processing loop
-#include "rattle/model/bench_json.h"
+#include "rattle/test_support/alloc_counter.h"  // counts heap allocations in the processing loop
+#include "rattle/test_support/bench_json.h"
 
 
 using namespace rattle;
@@ -36,11 +36,11 @@ int main() {
     size_t i = 0;
     while (i < events.size()) {
       const size_t j = std::min(events.size(), i + 3);
-      const unsigned long a0 = model::allocationCount();
+      const unsigned long a0 = rattle::test_support::allocationCount();
       const auto t0 = Clock::now();
       for (size_t k = i; k < j; ++k) feedOne(est, events[k]);
       const auto t1 = Clock::now();
-      allocations += model::allocationCount() - a0;
+      allocations += rattle::test_support::allocationCount() - a0;
       period_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
       ++periods;
       i = j;
@@ -73,22 +73,22 @@ int main() {
     }
   }
   // The first periods only fill the buffer (nothing is processed until the window has passed).
-  const double median = model::percentile(period_us, 50.0);
-  const double p99 = model::percentile(period_us, 99.0);
-  model::BenchEntries entries;
+  const double median = rattle::test_support::percentile(period_us, 50.0);
+  const double p99 = rattle::test_support::percentile(period_us, 99.0);
+  rattle::test_support::BenchEntries entries;
   entries["estimator/update"] = {{"median_us", median},
                                  {"p99_us", p99},
-                                 {"max_us", model::percentile(period_us, 100.0)},
+                                 {"max_us", rattle::test_support::percentile(period_us, 100.0)},
                                  {"periods", static_cast<double>(periods)},
                                  {"allocations_per_period", static_cast<double>(allocations) / periods},
                                  {"target_median_us", 10.0}};
-  entries["estimator/ekf_step"] = {{"median_us", model::percentile(ekf_us, 50.0)},
-                                   {"p99_us", model::percentile(ekf_us, 99.0)}};
-  const bool ok = model::writeBenchJson(entries, "estimator");
+  entries["estimator/ekf_step"] = {{"median_us", rattle::test_support::percentile(ekf_us, 50.0)},
+                                   {"p99_us", rattle::test_support::percentile(ekf_us, 99.0)}};
+  const bool ok = rattle::test_support::writeBenchJson(entries, "estimator");
   std::printf("estimator/update: median %.2f us, p99 %.2f us, max %.2f us over %zu periods (62.5 Hz: wrench + odom + "
               "imu), %.3f allocations per period\n",
-              median, p99, model::percentile(period_us, 100.0), periods, static_cast<double>(allocations) / periods);
+              median, p99, rattle::test_support::percentile(period_us, 100.0), periods, static_cast<double>(allocations) / periods);
   std::printf("estimator/ekf_step: median %.2f us, p99 %.2f us (predict + odometry + IMU update)\n",
-              model::percentile(ekf_us, 50.0), model::percentile(ekf_us, 99.0));
+              rattle::test_support::percentile(ekf_us, 50.0), rattle::test_support::percentile(ekf_us, 99.0));
   return ok ? 0 : 1;
 }

@@ -6,6 +6,7 @@
 
 #include "rattle/estimator/consistency.h"
 #include "rattle/model/rigid_body.h"
+#include "rattle/model/rk4.h"
 
 namespace rattle {
 namespace estimator {
@@ -84,31 +85,27 @@ model::State rk4StepMotion(const model::State& x, const Input& u, const model::T
   // on the velocity either (free flyer, no drag), so every stage Jacobian is [0 | X] with X the
   // 10 x 7 block of the q and omega columns, and only those columns of the sensitivities evolve.
   using Mat10x7 = Eigen::Matrix<double, 10, 7>;
-  using Mat7 = Eigen::Matrix<double, 7, 7>;
   constexpr int kM = model::kVel;
-  model::StateJac A1, A2, A3, A4;
-  model::ThetaJac G1, G2, G3, G4;
-  const Vec3 c = Vec3::Zero();
-  const model::State k1 = model::dynamics(x, u, th, c, &A1, nullptr, &G1);
-  const model::State k2 = model::dynamics(x + 0.5 * h * k1, u, th, c, &A2, nullptr, &G2);
-  const model::State k3 = model::dynamics(x + 0.5 * h * k2, u, th, c, &A3, nullptr, &G3);
-  const model::State k4 = model::dynamics(x + h * k3, u, th, c, &A4, nullptr, &G4);
-  const Mat10x7 X1 = A1.block<10, 7>(kM, model::kQuat), X2 = A2.block<10, 7>(kM, model::kQuat);
-  const Mat10x7 X3 = A3.block<10, 7>(kM, model::kQuat), X4 = A4.block<10, 7>(kM, model::kQuat);
-  const Mat7 I7 = Mat7::Identity();
-  // d_k restricted to the q, omega columns (10 x 7); its rows 3-9 are the 7 x 7 q, omega block.
-  const Mat10x7 d1 = X1;
-  const Mat10x7 d2 = X2 * (I7 + 0.5 * h * d1.bottomRows<7>());
-  const Mat10x7 d3 = X3 * (I7 + 0.5 * h * d2.bottomRows<7>());
-  const Mat10x7 d4 = X4 * (I7 + h * d3.bottomRows<7>());
+  model::StateJac A;
+  model::ThetaJac G;
+  Mat10x7 X[4];             // stage Jacobians, rows [v, q, omega], columns [q, omega]
+  MotionThetaJac Gm[4];     // stage derivatives by theta, rows [v, q, omega]
+  model::State out;
+  model::rk4Step<model::kNx>(x.data(), h,
+                             [&](int s, const double* y, double* k) {
+                               const model::State ys = Eigen::Map<const model::State>(y);
+                               Eigen::Map<model::State> ks(k);
+                               ks = model::dynamics(ys, u, th, Vec3::Zero(), &A, nullptr, &G);
+                               X[s] = A.block<10, 7>(kM, model::kQuat);
+                               Gm[s] = G.block<10, 4>(kM, 0);
+                             },
+                             out.data());
+  // A sensitivity's rows 3-9 (q, omega) are what the next stage's 10 x 7 block multiplies.
+  const auto qOmegaRows = [](const auto& d) { return d.template bottomRows<7>(); };
   Ad->setIdentity();
-  Ad->rightCols<7>() += (h / 6.0) * (d1 + 2.0 * d2 + 2.0 * d3 + d4);
-  const MotionThetaJac g1 = G1.block<10, 4>(kM, 0);
-  const MotionThetaJac g2 = X2 * (0.5 * h * g1.bottomRows<7>()) + G2.block<10, 4>(kM, 0);
-  const MotionThetaJac g3 = X3 * (0.5 * h * g2.bottomRows<7>()) + G3.block<10, 4>(kM, 0);
-  const MotionThetaJac g4 = X4 * (h * g3.bottomRows<7>()) + G4.block<10, 4>(kM, 0);
-  *Gd = (h / 6.0) * (g1 + 2.0 * g2 + 2.0 * g3 + g4);
-  return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  Ad->rightCols<7>() += model::rk4Sensitivity(X, X, h, qOmegaRows);
+  *Gd = model::rk4Sensitivity(X, Gm, h, qOmegaRows);
+  return out;
 }
 
 AugmentedState propagate(const AugmentedState& s, const Input& u, double dt, ErrorCov* phi) {

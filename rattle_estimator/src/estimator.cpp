@@ -13,7 +13,6 @@ constexpr size_t kMaxPendingWrenches = 64;
 constexpr double kRejectRateAlpha = 0.02;  // ~50-sample memory of the gated fraction
 
 bool finite3(const model::Vec3& v) { return v.allFinite(); }
-bool unitQuat(const Eigen::Quaterniond& q) { return std::fabs(q.norm() - 1.0) < 1e-3; }
 }  // namespace
 
 const char* toString(InputStatus s) {
@@ -43,7 +42,7 @@ InputStatus Estimator::addOdometry(const OdomMeasurement& z) {
   ev.odom = z;
   const bool finite = std::isfinite(z.t) && z.q_world_body.coeffs().allFinite() && finite3(z.v_world) &&
                       finite3(z.omega_body);
-  return admit(z.t, Type::kOdom, finite, finite && unitQuat(z.q_world_body), &ev);
+  return admit(z.t, Type::kOdom, finite, finite && model::isUnitQuaternion(z.q_world_body), &ev);
 }
 
 InputStatus Estimator::addImu(const ImuMeasurement& z) {

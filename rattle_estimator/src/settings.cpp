@@ -13,18 +13,6 @@ using model::ConfigNode;
 
 namespace {
 
-Eigen::VectorXd nonNegativeVector(const ConfigNode& n, const std::string& key, int size) {
-  const Eigen::VectorXd v = n.getVector(key, size);
-  for (int i = 0; i < size; ++i) {
-    if (!(v(i) >= 0.0)) {
-      std::ostringstream os;
-      os << v(i) << " at index " << i;
-      n.fail(key, "a list of " + std::to_string(size) + " non-negative numbers", os.str());
-    }
-  }
-  return v;
-}
-
 std::string num(double v) {
   std::ostringstream os;
   os << v;
@@ -42,9 +30,9 @@ EstimatorSettings EstimatorSettings::load(const std::string& file) {
   s.variance0 = prior.getPositiveVector("variance", 4);
 
   const ConfigNode pn = root["process_noise"];
-  s.force_psd = nonNegativeVector(pn, "force_psd", 3);
-  s.torque_psd = nonNegativeVector(pn, "torque_psd", 3);
-  s.log_theta_psd = nonNegativeVector(pn, "log_theta_psd", 4);
+  s.force_psd = pn.getNonNegativeVector("force_psd", 3);
+  s.torque_psd = pn.getNonNegativeVector("torque_psd", 3);
+  s.log_theta_psd = pn.getNonNegativeVector("log_theta_psd", 4);
 
   const ConfigNode mn = root["measurement_noise"];
   s.attitude_sigma = mn.getPositive("attitude_sigma");

@@ -6,7 +6,7 @@
 #include <new>
 
 #include "estimator_test_support.h"
-#include "rattle/model/alloc_counter.h"
+#include "rattle/test_support/alloc_counter.h"
 
 
 using namespace rattle;
@@ -22,16 +22,16 @@ TEST(EstimatorNoAlloc, FeedingAndProcessingDoNotAllocate) {
   events[500].odom.v_world.x() = std::nan("");
   events[900].imu.accel_body.x() += 1.0;
   Estimator est(settings);
-  const unsigned long before = model::allocationCount();
+  const unsigned long before = rattle::test_support::allocationCount();
   for (const Recorded& r : events) feedOne(est, r);
   est.flush();
   est.reset();
   const EstimatorCounters& c = est.counters();
-  const unsigned long during = model::allocationCount() - before;
+  const unsigned long during = rattle::test_support::allocationCount() - before;
   EXPECT_EQ(during, 0u);
   EXPECT_GT(c.measurementsUsed(), 7000u);
   // The counter does see allocations, so the check above can fail.
-  const unsigned long a0 = model::allocationCount();
+  const unsigned long a0 = rattle::test_support::allocationCount();
   std::vector<double> v(10);
-  EXPECT_GT(model::allocationCount(), a0);
+  EXPECT_GT(rattle::test_support::allocationCount(), a0);
 }

@@ -21,6 +21,7 @@
 #include "rattle/msgs/conversions.h"
 #include "rattle/msgs/names.h"
 #include "rattle/msgs/node_support.h"
+#include "rattle/msgs/trajectory_msg.h"
 
 namespace rattle {
 namespace global_planner {
@@ -178,25 +179,17 @@ class GlobalPlannerNode {
 
   void publishPlan(double start_s) {
     const Plan& p = manager_->plan();
-    rattle::Trajectory t;
-    t.header.stamp = ros::Time(start_s);
-    t.header.frame_id = world_frame_;
-    t.source = "global";
-    t.plan_id = manager_->planId();
-    const Eigen::Matrix3d body_R_world = attitude_.toRotationMatrix().transpose();
-    t.points.reserve(p.rows.size());
+    model::Trajectory rows;  // the attitude held over the whole translational plan
     for (const PlanRow& r : p.rows) {
-      rattle::TrajectoryPoint pt;
-      pt.time_from_start = ros::Duration(r.t_s);
-      pt.position = msgs::toPointMsg(r.r_world);
-      pt.velocity = msgs::toMsg(r.v_world);
-      pt.orientation = msgs::toMsg(attitude_);
-      pt.angular_velocity = msgs::toMsg(Vec3::Zero());
-      pt.force_world = msgs::toMsg(r.F_world);
-      pt.force_body = msgs::toMsg(Vec3(body_R_world * r.F_world));
-      pt.torque_body = msgs::toMsg(Vec3::Zero());
-      t.points.push_back(pt);
+      model::TrajectoryPoint pt;
+      pt.t_s = start_s + r.t_s;
+      pt.r_world = r.r_world;
+      pt.v_world = r.v_world;
+      pt.q_world_body = attitude_;
+      pt.force_world = r.F_world;
+      rows.add(pt);  // a row at the time of the previous one (a segment join) is dropped
     }
+    const rattle::Trajectory t = msgs::toMsg(rows, start_s, world_frame_, "global", manager_->planId());
     plan_pub_.publish(t);
   }
 

@@ -1,6 +1,7 @@
 #include "rattle/global_planner/settings.h"
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -9,36 +10,18 @@
 namespace rattle {
 namespace global_planner {
 
-namespace {
-const std::vector<std::pair<Algorithm, const char*>>& algorithmNames() {
-  static const std::vector<std::pair<Algorithm, const char*>> names{
-      {Algorithm::kRattle, "rattle"},       {Algorithm::kOmplRrt, "ompl_rrt"}, {Algorithm::kOmplKpiece1, "ompl_kpiece1"},
-      {Algorithm::kOmplSst, "ompl_sst"},    {Algorithm::kOmplEst, "ompl_est"}, {Algorithm::kOmplPdst, "ompl_pdst"}};
+const model::EnumNames<Algorithm>& algorithmNames() {
+  static const model::EnumNames<Algorithm> names{
+      {"rattle", Algorithm::kRattle},     {"ompl_rrt", Algorithm::kOmplRrt}, {"ompl_kpiece1", Algorithm::kOmplKpiece1},
+      {"ompl_sst", Algorithm::kOmplSst},  {"ompl_est", Algorithm::kOmplEst}, {"ompl_pdst", Algorithm::kOmplPdst}};
   return names;
 }
-}  // namespace
 
-const char* toString(Algorithm a) {
-  for (const auto& n : algorithmNames()) {
-    if (n.first == a) return n.second;
-  }
-  return "unknown";
-}
-
-bool algorithmFromString(const std::string& name, Algorithm* a) {
-  for (const auto& n : algorithmNames()) {
-    if (name == n.second) {
-      *a = n.first;
-      return true;
-    }
-  }
-  return false;
-}
+const char* toString(Algorithm a) { return algorithmNames().name(a); }
 
 std::vector<Algorithm> allAlgorithms() {
-  std::vector<Algorithm> v;
-  for (const auto& n : algorithmNames()) v.push_back(n.first);
-  return v;
+  return {Algorithm::kRattle, Algorithm::kOmplRrt, Algorithm::kOmplKpiece1,
+          Algorithm::kOmplSst, Algorithm::kOmplEst, Algorithm::kOmplPdst};
 }
 
 std::vector<Vec3> GlobalPlannerSettings::axisPrimitives(double f) {
@@ -60,17 +43,12 @@ GlobalPlannerSettings GlobalPlannerSettings::load(const std::string& file) {
   GlobalPlannerSettings s;
 
   const ConfigNode p = root["planner"];
-  std::vector<std::string> names;
-  for (Algorithm a : allAlgorithms()) names.push_back(toString(a));
-  algorithmFromString(p.getEnum("algorithm", names), &s.algorithm);
+  s.algorithm = p.getEnum("algorithm", algorithmNames());
   s.time_budget_s = p.getPositive("time_budget");
-  s.max_iterations = p.getInt("max_iterations");
-  if (s.max_iterations < 1) p.fail("max_iterations", "an integer >= 1", std::to_string(s.max_iterations));
+  s.max_iterations = p.getIntInRange("max_iterations", 1, std::numeric_limits<int>::max());
   s.goal_bias = p.getNonNegative("goal_bias");
   if (s.goal_bias > 1.0) p.fail("goal_bias", "a probability in [0, 1]", std::to_string(s.goal_bias));
-  const int seed = p.getInt("seed");
-  if (seed < 0) p.fail("seed", "a non-negative integer", std::to_string(seed));
-  s.seed = static_cast<unsigned int>(seed);
+  s.seed = static_cast<unsigned int>(p.getIntInRange("seed", 0, std::numeric_limits<int>::max()));
   s.return_approximate = p.getBool("return_approximate");
   s.improve_time_s = p.getNonNegative("improve_time");
 
@@ -119,13 +97,14 @@ GlobalPlannerSettings GlobalPlannerSettings::load(const std::string& file) {
   s.switch_over_delay_s = r.getNonNegative("switch_over_delay");
   s.tracking_tolerance_m = r.getPositive("tracking_tolerance");
   s.state_timeout_s = r.getPositive("state_timeout");
-  s.state_source = r.getEnum("state_source", {"ground_truth", "odom"});
+  // The node reads the source by name (a string field of the settings).
+  static const model::EnumNames<std::string> sources{{"ground_truth", "ground_truth"}, {"odom", "odom"}};
+  s.state_source = r.getEnum("state_source", sources);
   s.status_rate_hz = r.getPositive("status_rate");
 
   const ConfigNode viz = root["visualization"];
   s.publish_tree = viz.getBool("publish_tree");
-  s.max_tree_marker_edges = viz.getInt("max_tree_edges");
-  if (s.max_tree_marker_edges < 0) viz.fail("max_tree_edges", "a non-negative integer");
+  s.max_tree_marker_edges = viz.getIntInRange("max_tree_edges", 0, std::numeric_limits<int>::max());
   return s;
 }
 

@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "../test/iss_segment.h"
-#include "rattle/model/bench_json.h"
+#include "rattle/test_support/bench_json.h"
 
 using namespace rattle;
 using namespace rattle::local_planner;
@@ -23,10 +23,13 @@ int main(int argc, char** argv) {
   auto settings = LocalPlannerSettings::load(root + "/config/local_planner.yaml",
                                              model::RobotDescription::load(root + "/config/astrobee.yaml"));
   if (argc > 2) {
-    const std::string c = argv[2];
-    settings.world_force_constraint = c == "ball"   ? WorldForceConstraint::kBall
-                                      : c == "none" ? WorldForceConstraint::kNone
-                                                    : WorldForceConstraint::kWorldBox;
+    const WorldForceConstraint* c = worldForceConstraintNames().find(argv[2]);
+    if (c == nullptr) {
+      std::fprintf(stderr, "world force constraint '%s': expected one of %s\n", argv[2],
+                   worldForceConstraintNames().list().c_str());
+      return 2;
+    }
+    settings.world_force_constraint = *c;
   }
   std::optional<Vec3> force_max_world;
   if (argc > 3) force_max_world = Vec3::Constant(std::atof(argv[3]));
@@ -42,7 +45,7 @@ int main(int argc, char** argv) {
   LocalPlanner planner(settings, iss::issMeasurementModel(sc));
   std::printf("%s\n", settings.summary().c_str());
 
-  model::BenchEntries entries;
+  rattle::test_support::BenchEntries entries;
   std::vector<double> fisher_mass, world_force_max;
   auto record = [&](const LocalPlan& p) {
     if (!hasPlan(p.status)) return;
@@ -55,23 +58,23 @@ int main(int argc, char** argv) {
   };
   auto summarise = [&](const std::string& name, const std::vector<double>& ms, const std::vector<double>& it,
                        const std::vector<double>& kkt, int converged, int runs) {
-    entries[name]["median_fisher_mass"] = model::percentile(fisher_mass, 50);
-    entries[name]["max_world_force_N"] = model::percentile(world_force_max, 100);
+    entries[name]["median_fisher_mass"] = rattle::test_support::percentile(fisher_mass, 50);
+    entries[name]["max_world_force_N"] = rattle::test_support::percentile(world_force_max, 100);
     std::printf("%-24s Fisher mass median %.4g, largest world force component %.4f N\n", name.c_str(),
-                model::percentile(fisher_mass, 50), model::percentile(world_force_max, 100));
+                rattle::test_support::percentile(fisher_mass, 50), rattle::test_support::percentile(world_force_max, 100));
     fisher_mass.clear();
     world_force_max.clear();
-    entries[name]["median_ms"] = model::percentile(ms, 50);
-    entries[name]["p95_ms"] = model::percentile(ms, 95);
-    entries[name]["median_iterations"] = model::percentile(it, 50);
-    entries[name]["median_kkt_error"] = model::percentile(kkt, 50);
-    entries[name]["max_kkt_error"] = model::percentile(kkt, 100);
+    entries[name]["median_ms"] = rattle::test_support::percentile(ms, 50);
+    entries[name]["p95_ms"] = rattle::test_support::percentile(ms, 95);
+    entries[name]["median_iterations"] = rattle::test_support::percentile(it, 50);
+    entries[name]["median_kkt_error"] = rattle::test_support::percentile(kkt, 50);
+    entries[name]["max_kkt_error"] = rattle::test_support::percentile(kkt, 100);
     entries[name]["converged_fraction"] = static_cast<double>(converged) / runs;
     entries[name]["runs"] = runs;
     entries[name]["budget_s"] = settings.wall_time_budget_s;
     std::printf("%-24s median %.1f ms  p95 %.1f ms  iterations %.0f  KKT median %.2e max %.2e  converged %d/%d\n",
-                name.c_str(), model::percentile(ms, 50), model::percentile(ms, 95), model::percentile(it, 50),
-                model::percentile(kkt, 50), model::percentile(kkt, 100), converged, runs);
+                name.c_str(), rattle::test_support::percentile(ms, 50), rattle::test_support::percentile(ms, 95), rattle::test_support::percentile(it, 50),
+                rattle::test_support::percentile(kkt, 50), rattle::test_support::percentile(kkt, 100), converged, runs);
   };
 
   // Cold starts along the plan.
@@ -116,7 +119,7 @@ int main(int argc, char** argv) {
     }
     summarise("local_planner/n40", ms, it, kkt, ok, runs);
   }
-  if (!model::writeBenchJson(entries, "local_planner")) {
+  if (!rattle::test_support::writeBenchJson(entries, "local_planner")) {
     std::fprintf(stderr, "cannot write results/bench/local_planner.json\n");
     return 1;
   }

@@ -32,6 +32,7 @@
 #include "rattle/msgs/conversions.h"
 #include "rattle/msgs/names.h"
 #include "rattle/msgs/node_support.h"
+#include "rattle/msgs/trajectory_msg.h"
 
 namespace rattle {
 namespace {
@@ -144,9 +145,9 @@ class LocalPlannerNode {
     if (m.header.frame_id != world_.frame_id) {
       return rejects_.reject("odometry", "frame '" + m.header.frame_id + "', expected '" + world_.frame_id + "'");
     }
-    const double qn = Eigen::Vector4d(m.pose.pose.orientation.x, m.pose.pose.orientation.y, m.pose.pose.orientation.z,
-                                      m.pose.pose.orientation.w).norm();
-    if (qn < 0.9 || qn > 1.1) return rejects_.reject("odometry", "orientation is not a unit quaternion");
+    if (!model::isUnitQuaternion(msgs::fromMsg(m.pose.pose.orientation))) {
+      return rejects_.reject("odometry", "orientation is not a unit quaternion");
+    }
     state_ = msgs::fromOdometry(m);
     state_stamp_ = m.header.stamp;
     have_state_ = true;
@@ -204,26 +205,12 @@ class LocalPlannerNode {
       return reject("global plan", "frame '" + m.header.frame_id + "', expected '" + world_frame_ + "'");
     }
     auto g = std::make_shared<GlobalPlan>();
-    for (const auto& p : m.points) {
-      const double t = (m.header.stamp + p.time_from_start).toSec();
-      const auto& o = p.orientation;
-      const double qn = std::sqrt(o.x * o.x + o.y * o.y + o.z * o.z + o.w * o.w);
-      if (!(qn > 0.5)) g->has_attitude = false;
-      const Eigen::Quaterniond q = qn > 0.5 ? msgs::fromMsg(o) : Eigen::Quaterniond::Identity();
-      const model::State x = model::makeState(msgs::fromMsg(p.position), msgs::fromMsg(p.velocity), q,
-                                              msgs::fromMsg(p.angular_velocity));
-      if (!std::isfinite(t) || !x.allFinite()) return reject("global plan", "non-finite row");
-      if (!g->ref.empty() && t <= g->ref.endTime()) continue;  // repeated time at a segment join: keep the first
-      g->ref.add(t, x);
-      model::TrajectoryPoint tp;
-      tp.t_s = t;
-      tp.r_world = x.segment<3>(model::kPos);
-      tp.v_world = x.segment<3>(model::kVel);
-      tp.q_world_body = q;
-      tp.omega_body = x.segment<3>(model::kOmega);
-      tp.force_world = msgs::fromMsg(p.force_world);
-      tp.torque_body = msgs::fromMsg(p.torque_body);
-      g->trajectory.add(tp);
+    std::string why;
+    if (!msgs::fromMsg(m, Eigen::Quaterniond::Identity(), &g->trajectory, &why, &g->has_attitude)) {
+      return reject("global plan", why);
+    }
+    for (const auto& p : g->trajectory.points) {
+      g->ref.add(p.t_s, model::makeState(p.r_world, p.v_world, p.q_world_body, p.omega_body));
     }
     g->msg = m;
     {
@@ -353,43 +340,30 @@ class LocalPlannerNode {
     return "";
   }
 
-  static rattle::TrajectoryPoint point(double t, const model::State& x, const model::Input& u) {
-    rattle::TrajectoryPoint p;
-    p.time_from_start = ros::Duration(t);
-    p.position = msgs::toPointMsg(x.segment<3>(model::kPos));
-    p.velocity = msgs::toMsg(model::Vec3(x.segment<3>(model::kVel)));
-    p.orientation = msgs::toMsg(model::quatFromState(x));
-    p.angular_velocity = msgs::toMsg(model::Vec3(x.segment<3>(model::kOmega)));
-    p.force_body = msgs::toMsg(model::Vec3(u.head<3>()));
-    p.torque_body = msgs::toMsg(model::Vec3(u.tail<3>()));
-    p.force_world = msgs::toMsg(model::Vec3(model::quatFromState(x) * model::Vec3(u.head<3>())));
-    return p;
-  }
-
   void publish(const LocalPlan& plan, const ReferenceTrajectory& ref, const PlanRequest& req, const GlobalPlan& global) {
     const bool ok = local_planner::hasPlan(plan.status);
-    rattle::Trajectory out;
     // A local plan starts at its request time; the fallback starts now (the solve may have taken its budget).
-    out.header.stamp = ok ? ros::Time(req.t0_s) : ros::Time::now();
-    out.header.frame_id = req.world.frame_id;
-    out.source = ok ? "local" : "fallback";
-    out.plan_id = ++plan_id_;
+    const double stamp_s = ok ? req.t0_s : ros::Time::now().toSec();
     const int N = settings_.horizon_steps;
+    model::Trajectory rows;
     if (ok) {
       for (int k = 0; k <= N; ++k) {
+        const model::State& x = plan.x[static_cast<size_t>(k)];
         const model::Input u = k < N ? plan.u[static_cast<size_t>(k)] : model::Input::Zero();
-        out.points.push_back(point(k * settings_.dt_s, plan.x[static_cast<size_t>(k)], u));
+        model::TrajectoryPoint p;
+        p.t_s = req.t0_s + k * settings_.dt_s;
+        p.r_world = x.segment<3>(model::kPos);
+        p.v_world = x.segment<3>(model::kVel);
+        p.q_world_body = model::quatFromState(x);
+        p.omega_body = x.segment<3>(model::kOmega);
+        p.force_world = p.q_world_body * model::Vec3(u.head<3>());
+        p.torque_body = u.tail<3>();
+        rows.add(p);
       }
     } else {  // the global plan's segment from its point nearest to the robot (glue), with its own inputs
-      const model::Trajectory fb = mission::fallbackSegment(global.trajectory, req.x0.segment<3>(model::kPos),
-                                                            out.header.stamp.toSec(), N, settings_.dt_s);
-      for (const auto& p : fb.points) {
-        const model::State x = model::makeState(p.r_world, p.v_world, p.q_world_body, p.omega_body);
-        model::Input u;
-        u << p.q_world_body.conjugate() * p.force_world, p.torque_body;
-        out.points.push_back(point(p.t_s - out.header.stamp.toSec(), x, u));
-      }
+      rows = mission::fallbackSegment(global.trajectory, req.x0.segment<3>(model::kPos), stamp_s, N, settings_.dt_s);
     }
+    rattle::Trajectory out = msgs::toMsg(rows, stamp_s, req.world.frame_id, ok ? "local" : "fallback", ++plan_id_);
     plan_pub_.publish(out);
     marker_pub_.publish(planMarkers(out));
 

@@ -25,7 +25,28 @@ const char* toString(PlanStatus s) {
     case PlanStatus::kFailedFeasible: return "failed_feasible";
     case PlanStatus::kTimeoutNoFeasible: return "timeout_no_feasible";
     case PlanStatus::kFailedNoFeasible: return "failed_no_feasible";
+    case PlanStatus::kCancelled: return "cancelled";
     case PlanStatus::kInvalidInput: return "invalid_input";
+  }
+  return "unknown";
+}
+
+const char* toString(InvalidReason r) {
+  switch (r) {
+    case InvalidReason::kNone: return "none";
+    case InvalidReason::kEmptyReference: return "empty_reference";
+    case InvalidReason::kStateNotFinite: return "state_not_finite";
+    case InvalidReason::kQuaternionNotUnit: return "quaternion_not_unit";
+    case InvalidReason::kThetaNotPositive: return "theta_not_positive";
+    case InvalidReason::kCovarianceNotFinite: return "covariance_not_finite";
+    case InvalidReason::kCovarianceNotSymmetric: return "covariance_not_symmetric";
+    case InvalidReason::kCovarianceNotPositiveDefinite: return "covariance_not_positive_definite";
+    case InvalidReason::kMotionTrackedNegative: return "motion_tracked_negative";
+    case InvalidReason::kBoundsInvalid: return "bounds_invalid";
+    case InvalidReason::kObstacleInvalid: return "obstacle_invalid";
+    case InvalidReason::kRobotRadiusNegative: return "robot_radius_negative";
+    case InvalidReason::kGammaInvalid: return "gamma_invalid";
+    case InvalidReason::kForceLimitInvalid: return "force_limit_invalid";
   }
   return "unknown";
 }
@@ -203,32 +224,39 @@ Theta LocalPlanner::gammaFor(const PlanRequest& req) const {
   return covarWeight(req.covariance.diagonal(), settings_.weighting);
 }
 
-std::string LocalPlanner::validate(const PlanRequest& req) const {
-  if (req.reference == nullptr || req.reference->empty()) return "empty reference (global plan)";
-  if (!req.x0.allFinite()) return "state is not finite";
-  const double qn = req.x0.segment<4>(model::kQuat).norm();
-  if (qn < 0.9 || qn > 1.1) return "state quaternion is not unit";
-  if (!req.theta_hat.allFinite() || (req.theta_hat.array() <= 0.0).any()) return "parameter estimate not positive";
-  if (!req.covariance.allFinite()) return "covariance is not finite";
-  if (std::isnan(req.motion_tracked_s) || req.motion_tracked_s < 0.0) return "motion_tracked_s is not >= 0";
+RequestCheck LocalPlanner::validate(const PlanRequest& req) const {
+  auto bad = [](InvalidReason r, std::string m) { return RequestCheck{r, std::move(m)}; };
+  using R = InvalidReason;
+  if (req.reference == nullptr || req.reference->empty()) return bad(R::kEmptyReference, "empty reference (global plan)");
+  if (!req.x0.allFinite()) return bad(R::kStateNotFinite, "state is not finite");
+  if (!model::isUnitQuaternion(req.x0.segment<4>(model::kQuat))) {
+    return bad(R::kQuaternionNotUnit, "state quaternion is not unit");
+  }
+  if (!req.theta_hat.allFinite() || (req.theta_hat.array() <= 0.0).any()) {
+    return bad(R::kThetaNotPositive, "parameter estimate not positive");
+  }
+  if (!req.covariance.allFinite()) return bad(R::kCovarianceNotFinite, "covariance is not finite");
+  if (std::isnan(req.motion_tracked_s) || req.motion_tracked_s < 0.0) {
+    return bad(R::kMotionTrackedNegative, "motion_tracked_s is not >= 0");
+  }
   if ((req.covariance - req.covariance.transpose()).cwiseAbs().maxCoeff() >
       1e-9 * std::max(1.0, req.covariance.cwiseAbs().maxCoeff())) {
-    return "covariance is not symmetric";
+    return bad(R::kCovarianceNotSymmetric, "covariance is not symmetric");
   }
   Eigen::LLT<model::Mat4> llt(req.covariance);
-  if (llt.info() != Eigen::Success) return "covariance is not positive definite";
-  if (!req.world.bounds.valid()) return "world bounds are invalid";
+  if (llt.info() != Eigen::Success) return bad(R::kCovarianceNotPositiveDefinite, "covariance is not positive definite");
+  if (!req.world.bounds.valid()) return bad(R::kBoundsInvalid, "world bounds are invalid");
   for (const auto& e : req.world.obstacles) {
-    if (!e.valid()) return "obstacle '" + e.id + "' invalid: " + e.invalidReason();
+    if (!e.valid()) return bad(R::kObstacleInvalid, "obstacle '" + e.id + "' invalid: " + e.invalidReason());
   }
-  if (!(req.world.robot_radius >= 0.0)) return "robot radius is negative";
+  if (!(req.world.robot_radius >= 0.0)) return bad(R::kRobotRadiusNegative, "robot radius is negative");
   if (req.override_gamma && (!req.gamma.allFinite() || (req.gamma.array() < 0.0).any())) {
-    return "Gamma override must be finite and non-negative";
+    return bad(R::kGammaInvalid, "Gamma override must be finite and non-negative");
   }
   if (req.force_max_world && (!req.force_max_world->allFinite() || !(req.force_max_world->array() > 0.0).all())) {
-    return "executable world force limit must be positive and finite";
+    return bad(R::kForceLimitInvalid, "executable world force limit must be positive and finite");
   }
-  return "";
+  return RequestCheck{};
 }
 
 LocalPlan LocalPlanner::plan(const PlanRequest& req) {
@@ -236,9 +264,11 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
   LocalPlan out;
   out.t0_s = req.t0_s;
   out.dt_s = settings_.dt_s;
-  out.message = validate(req);
-  if (!out.message.empty()) {
+  const RequestCheck check = validate(req);
+  if (!check.valid()) {
     out.status = PlanStatus::kInvalidInput;
+    out.invalid_reason = check.reason;
+    out.message = check.message;
     return out;
   }
   const int N = settings_.horizon_steps;
@@ -544,7 +574,9 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
 
   const bool timeout = rs == Ipopt::User_Requested_Stop || rs == Ipopt::Maximum_CpuTime_Exceeded;
   const Eigen::VectorXd* sol = nullptr;
-  if (rs == Ipopt::Solve_Succeeded && oc.finalized) {
+  if (rs == Ipopt::User_Requested_Stop && cancel_.load()) {
+    out.status = PlanStatus::kCancelled;
+  } else if (rs == Ipopt::Solve_Succeeded && oc.finalized) {
     out.status = PlanStatus::kSolved;
     sol = &oc.w;
   } else if (rs == Ipopt::Solved_To_Acceptable_Level && oc.finalized) {

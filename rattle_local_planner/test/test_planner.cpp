@@ -161,8 +161,8 @@ TEST_F(IssPlannerTest, CancelFromAnotherThreadStopsTheSolve) {
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   planner.cancel();
   solver.join();
-  EXPECT_TRUE(p.status == PlanStatus::kTimeoutFeasible || p.status == PlanStatus::kTimeoutNoFeasible)
-      << toString(p.status);
+  EXPECT_EQ(p.status, PlanStatus::kCancelled) << toString(p.status);
+  EXPECT_TRUE(p.x.empty());
   EXPECT_LT(p.solve_time_s, settings.wall_time_budget_s);
   EXPECT_LT(p.iterations, settings.max_iterations);
   // A cancel made before a plan starts is not lost: that plan stops at once; after
@@ -173,8 +173,7 @@ TEST_F(IssPlannerTest, CancelFromAnotherThreadStopsTheSolve) {
   LocalPlanner fresh(settings, iss::issMeasurementModel(scenario));
   fresh.cancel();
   const LocalPlan stopped = fresh.plan(iss::issRequest(scenario, reference, 0.0));
-  EXPECT_TRUE(stopped.status == PlanStatus::kTimeoutFeasible || stopped.status == PlanStatus::kTimeoutNoFeasible)
-      << toString(stopped.status);
+  EXPECT_EQ(stopped.status, PlanStatus::kCancelled) << toString(stopped.status);
   EXPECT_LE(stopped.iterations, 1);
   fresh.resetCancel();
   const LocalPlan q = fresh.plan(iss::issRequest(scenario, reference, 0.0));
@@ -354,19 +353,27 @@ TEST_F(IssPlannerTest, APlannerWithoutAMeasurementModelIsRejected) {
 TEST_F(IssPlannerTest, RejectsInvalidRequests) {
   LocalPlanner planner(settings, iss::issMeasurementModel(scenario));
   PlanRequest req = iss::issRequest(scenario, reference, 0.0);
-  EXPECT_EQ(planner.validate(req), "");
+  EXPECT_TRUE(planner.validate(req).valid()) << planner.validate(req).message;
 
   PlanRequest bad = req;
   bad.x0(3) = std::nan("");
   EXPECT_EQ(planner.plan(bad).status, PlanStatus::kInvalidInput);
+  EXPECT_EQ(planner.plan(bad).invalid_reason, InvalidReason::kStateNotFinite);
   bad = req;
   bad.covariance(1, 1) = -1e-3;
   const LocalPlan p = planner.plan(bad);
   EXPECT_EQ(p.status, PlanStatus::kInvalidInput);
+  EXPECT_EQ(p.invalid_reason, InvalidReason::kCovarianceNotPositiveDefinite) << toString(p.invalid_reason);
   EXPECT_NE(p.message.find("positive definite"), std::string::npos) << p.message;
   bad = req;
   bad.covariance(0, 1) = 1.0;  // not symmetric
-  EXPECT_EQ(planner.plan(bad).status, PlanStatus::kInvalidInput);
+  EXPECT_EQ(planner.plan(bad).invalid_reason, InvalidReason::kCovarianceNotSymmetric);
+  bad = req;
+  bad.x0.segment<4>(model::kQuat) *= 1.0 + 2.0 * model::kUnitQuaternionTolerance;
+  EXPECT_EQ(planner.validate(bad).reason, InvalidReason::kQuaternionNotUnit);
+  bad = req;
+  bad.x0.segment<4>(model::kQuat) *= 1.0 + 0.5 * model::kUnitQuaternionTolerance;
+  EXPECT_TRUE(planner.validate(bad).valid());
   ReferenceTrajectory empty;
   bad = req;
   bad.reference = &empty;

@@ -10,13 +10,13 @@
 #include <vector>
 
 #include "rattle/mission/runner.h"
-#include "rattle/model/bench_json.h"
+#include "rattle/test_support/bench_json.h"
 
 using namespace rattle;
 
 int main(int argc, char** argv) {
   const std::string root = argc > 1 ? argv[1] : std::string(RATTLE_SOURCE_DIR);
-  model::BenchEntries entries;
+  rattle::test_support::BenchEntries entries;
   for (const char* name : {"iss_two_walls", "iss_astronaut_replan"}) {
     std::vector<double> rtf, rtf_cpu, wall, sim;
     for (unsigned int seed = 1; seed <= 3; ++seed) {
@@ -34,12 +34,12 @@ int main(int argc, char** argv) {
                   s.mission_time_s / s.cpu_time_s, s.goal_reached ? "yes" : "no");
     }
     const std::string key = std::string("mission/") + name;
-    entries[key]["real_time_factor_median"] = model::percentile(rtf, 50);
-    entries[key]["real_time_factor_min"] = model::percentile(rtf, 0);
+    entries[key]["real_time_factor_median"] = rattle::test_support::percentile(rtf, 50);
+    entries[key]["real_time_factor_min"] = rattle::test_support::percentile(rtf, 0);
     // Simulated seconds per second of processor time: the same figure without other load on the machine.
-    entries[key]["cpu_real_time_factor_median"] = model::percentile(rtf_cpu, 50);
-    entries[key]["wall_s_median"] = model::percentile(wall, 50);
-    entries[key]["simulated_s_median"] = model::percentile(sim, 50);
+    entries[key]["cpu_real_time_factor_median"] = rattle::test_support::percentile(rtf_cpu, 50);
+    entries[key]["wall_s_median"] = rattle::test_support::percentile(wall, 50);
+    entries[key]["simulated_s_median"] = rattle::test_support::percentile(sim, 50);
     entries[key]["runs"] = static_cast<double>(rtf.size());
     entries[key]["target_real_time_factor"] = 50.0;
   }
@@ -83,5 +83,5 @@ int main(int argc, char** argv) {
     entries["mission/parallel2"]["runs"] = 6;
     entries["mission/parallel2"]["target_real_time_factor"] = 50.0;
   }
-  return model::writeBenchJson(entries, "mission") ? 0 : 1;
+  return rattle::test_support::writeBenchJson(entries, "mission") ? 0 : 1;
 }

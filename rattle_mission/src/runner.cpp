@@ -56,10 +56,9 @@ std::array<double, 4> arr(const model::Theta& v) { return {v(0), v(1), v(2), v(3
 }  // namespace
 
 model::InformationWeighting::Mode parseWeighting(const std::string& t) {
-  if (t == "none") return model::InformationWeighting::Mode::kNone;
-  if (t == "covariance") return model::InformationWeighting::Mode::kCovariance;
-  if (t == "fixed") return model::InformationWeighting::Mode::kFixed;
-  throw std::invalid_argument("unknown weighting '" + t + "' (expected none, covariance or fixed)");
+  const auto& names = model::InformationWeighting::modeNames();
+  if (const auto* mode = names.find(t)) return *mode;
+  throw std::invalid_argument("unknown weighting '" + t + "' (expected one of " + names.list() + ")");
 }
 
 std::vector<unsigned int> parseSeeds(const std::string& text) {

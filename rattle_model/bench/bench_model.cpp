@@ -5,11 +5,12 @@
 #include <random>
 #include <vector>
 
-#include "rattle/model/bench_json.h"
+#include "rattle/test_support/bench_json.h"
 #include "rattle/model/rigid_body.h"
 #include "rattle/model/world.h"
 
 using namespace rattle::model;
+using namespace rattle::test_support;
 using Clock = std::chrono::steady_clock;
 
 template <typename F>

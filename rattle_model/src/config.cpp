@@ -101,6 +101,13 @@ int ConfigNode::getInt(const std::string& key) const {
   return v;
 }
 int ConfigNode::getIntOr(const std::string& key, int fb) const { return has(key) ? getInt(key) : fb; }
+int ConfigNode::getIntInRange(const std::string& key, int lo, int hi) const {
+  const int v = getInt(key);
+  if (v < lo || v > hi) {
+    fail(key, "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]", std::to_string(v));
+  }
+  return v;
+}
 
 bool ConfigNode::getBool(const std::string& key) const {
   const YAML::Node n = (*this)[key].node_;
@@ -117,20 +124,6 @@ std::string ConfigNode::getString(const std::string& key) const {
 }
 std::string ConfigNode::getStringOr(const std::string& key, const std::string& fb) const {
   return has(key) ? getString(key) : fb;
-}
-
-std::string ConfigNode::getEnum(const std::string& key, const std::vector<std::string>& allowed) const {
-  const std::string v = getString(key);
-  for (const auto& a : allowed) {
-    if (a == v) return v;
-  }
-  std::string list;
-  for (size_t i = 0; i < allowed.size(); ++i) list += (i ? ", " : "") + allowed[i];
-  fail(key, "one of [" + list + "]", "'" + v + "'");
-}
-std::string ConfigNode::getEnumOr(const std::string& key, const std::vector<std::string>& allowed,
-                                  const std::string& fb) const {
-  return has(key) ? getEnum(key, allowed) : fb;
 }
 
 Eigen::VectorXd ConfigNode::getVector(const std::string& key, int n) const {
@@ -150,25 +143,39 @@ Eigen::VectorXd ConfigNode::getVector(const std::string& key, int n) const {
 Eigen::VectorXd ConfigNode::getVectorOr(const std::string& key, int n, const Eigen::VectorXd& fb) const {
   return has(key) ? getVector(key, n) : fb;
 }
-Eigen::VectorXd ConfigNode::getPositiveVector(const std::string& key, int n) const {
-  const Eigen::VectorXd v = getVector(key, n);
-  for (int i = 0; i < n; ++i) {
-    if (!(v(i) > 0.0)) {
-      fail(key, "a list of " + std::to_string(n) + " positive numbers", "element " + std::to_string(i) + " = " +
-                                                                            std::to_string(v(i)));
+namespace {
+// The elements of v must satisfy `ok`; the message names the first that does not.
+template <typename Ok>
+Eigen::VectorXd checkedElements(const ConfigNode& node, const std::string& key, const Eigen::VectorXd& v,
+                                const char* what, Ok ok) {
+  for (int i = 0; i < v.size(); ++i) {
+    if (!ok(v(i))) {
+      node.fail(key, "a list of " + std::to_string(v.size()) + " " + what + " numbers",
+                "element " + std::to_string(i) + " = " + std::to_string(v(i)));
     }
   }
   return v;
 }
+}  // namespace
+
+Eigen::VectorXd ConfigNode::getPositiveVector(const std::string& key, int n) const {
+  return checkedElements(*this, key, getVector(key, n), "positive", [](double d) { return d > 0.0; });
+}
 Eigen::VectorXd ConfigNode::getPositiveVectorOr(const std::string& key, int n, const Eigen::VectorXd& fb) const {
   return has(key) ? getPositiveVector(key, n) : fb;
+}
+Eigen::VectorXd ConfigNode::getNonNegativeVector(const std::string& key, int n) const {
+  return checkedElements(*this, key, getVector(key, n), "non-negative", [](double d) { return d >= 0.0; });
+}
+Eigen::VectorXd ConfigNode::getNonNegativeVectorOr(const std::string& key, int n, const Eigen::VectorXd& fb) const {
+  return has(key) ? getNonNegativeVector(key, n) : fb;
 }
 
 Eigen::Quaterniond ConfigNode::getQuatXyzw(const std::string& key) const {
   const Eigen::VectorXd v = getVector(key, 4);
   const Eigen::Quaterniond q(v(3), v(0), v(1), v(2));
   if (q.norm() < 1e-9) fail(key, "a non-zero quaternion [x, y, z, w]", "zero norm");
-  if (std::abs(q.norm() - 1.0) > 1e-3) fail(key, "a unit quaternion [x, y, z, w]", "norm " + std::to_string(q.norm()));
+  if (!isUnitQuaternion(q)) fail(key, "a unit quaternion [x, y, z, w]", "norm " + std::to_string(q.norm()));
   return q.normalized();
 }
 Eigen::Quaterniond ConfigNode::getQuatXyzwOr(const std::string& key, const Eigen::Quaterniond& fb) const {

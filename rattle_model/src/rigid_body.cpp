@@ -2,13 +2,16 @@
 
 #include <Eigen/LU>
 
+#include "rattle/model/rigid_body_rates.h"
+#include "rattle/model/rk4.h"
+
 namespace rattle {
 namespace model {
 
 Vec3 rotate(const Vec4& q, const Vec3& v) {
-  const double w = q(0);
-  const Vec3 qv = q.tail<3>();
-  return (w * w - qv.squaredNorm()) * v + 2.0 * qv.dot(v) * qv + 2.0 * w * qv.cross(v);
+  Vec3 out;
+  rotateQuadratic(q.data(), v.data(), out.data());
+  return out;
 }
 
 Eigen::Matrix<double, 3, 4> rotateJacobianQuat(const Vec4& q, const Vec3& v) {
@@ -27,6 +30,8 @@ struct MassMatrix {
   Mat6 M;
   Mat6 Minv;
   Mat3 J;  // I_CM - m [c]x [c]x
+  bool offset{false};
+  CmOffsetTerms terms;  // the rates' form of J and M^-1 when offset
 };
 
 MassMatrix massMatrix(const Theta& th, const Vec3& c) {
@@ -45,6 +50,11 @@ MassMatrix massMatrix(const Theta& th, const Vec3& c) {
     mm.Minv.bottomRightCorner<3, 3>() = th.tail<3>().cwiseInverse().asDiagonal();
   } else {
     mm.Minv = mm.M.inverse();
+    mm.offset = true;
+    mm.terms.mass = m;
+    for (int i = 0; i < 3; ++i) mm.terms.c[i] = c(i);
+    Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(mm.terms.J) = mm.J;
+    Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(mm.terms.Minv) = mm.Minv;
   }
   return mm;
 }
@@ -62,20 +72,11 @@ State dynamics(const State& x, const Input& u, const Theta& th, const Vec3& c, S
   const double m = th(0);
   const MassMatrix mm = massMatrix(th, c);
 
-  // Right-hand side b = [F - m w x (w x c); tau - w x (J w)].
-  Vec6 b;
-  const Vec3 Jw = mm.J * w;
-  b.head<3>() = u.head<3>() - m * w.cross(w.cross(c));
-  b.tail<3>() = u.tail<3>() - w.cross(Jw);
-  const Vec6 z = mm.Minv * b;  // [a_body, omegadot_body]
-  const Vec3 a_body = z.head<3>();
-
   State f;
-  f.segment<3>(kPos) = x.segment<3>(kVel);
-  f.segment<3>(kVel) = rotate(q, a_body);
-  f(kQuat) = -0.5 * q.tail<3>().dot(w);
-  f.segment<3>(kQuat + 1) = 0.5 * (q(0) * w + q.tail<3>().cross(w));
-  f.segment<3>(kOmega) = z.tail<3>();
+  Vec6 z;  // [a_body, omegadot_body]
+  rigidBodyRates(x.data(), u.data(), 1.0 / m, th.data() + 1, f.data(), mm.offset ? &mm.terms : nullptr, z.data());
+  const Vec3 a_body = z.head<3>();
+  const Vec3 Jw = mm.J * w;
 
   if (A == nullptr && B == nullptr && G == nullptr) {
     return f;
@@ -136,43 +137,23 @@ State dynamics(const State& x, const Input& u, const Theta& th, const Vec3& c, S
 State rk4Step(const State& x, const Input& u, const Theta& th, double h, const Vec3& c, StateJac* Ad,
               InputJac* Bd, ThetaJac* Gd) {
   const bool jac = Ad != nullptr || Bd != nullptr || Gd != nullptr;
-  if (!jac) {
-    const State k1 = dynamics(x, u, th, c);
-    const State k2 = dynamics(x + 0.5 * h * k1, u, th, c);
-    const State k3 = dynamics(x + 0.5 * h * k2, u, th, c);
-    const State k4 = dynamics(x + h * k3, u, th, c);
-    return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-  }
-  StateJac A1, A2, A3, A4;
-  InputJac B1, B2, B3, B4;
-  ThetaJac G1, G2, G3, G4;
-  const State k1 = dynamics(x, u, th, c, &A1, &B1, &G1);
-  const State k2 = dynamics(x + 0.5 * h * k1, u, th, c, &A2, &B2, &G2);
-  const State k3 = dynamics(x + 0.5 * h * k2, u, th, c, &A3, &B3, &G3);
-  const State k4 = dynamics(x + h * k3, u, th, c, &A4, &B4, &G4);
-  const StateJac I = StateJac::Identity();
-  if (Ad != nullptr) {
-    const StateJac dk1 = A1;
-    const StateJac dk2 = A2 * (I + 0.5 * h * dk1);
-    const StateJac dk3 = A3 * (I + 0.5 * h * dk2);
-    const StateJac dk4 = A4 * (I + h * dk3);
-    *Ad = I + (h / 6.0) * (dk1 + 2.0 * dk2 + 2.0 * dk3 + dk4);
-  }
-  if (Bd != nullptr) {
-    const InputJac dk1 = B1;
-    const InputJac dk2 = A2 * (0.5 * h * dk1) + B2;
-    const InputJac dk3 = A3 * (0.5 * h * dk2) + B3;
-    const InputJac dk4 = A4 * (h * dk3) + B4;
-    *Bd = (h / 6.0) * (dk1 + 2.0 * dk2 + 2.0 * dk3 + dk4);
-  }
-  if (Gd != nullptr) {
-    const ThetaJac dk1 = G1;
-    const ThetaJac dk2 = A2 * (0.5 * h * dk1) + G2;
-    const ThetaJac dk3 = A3 * (0.5 * h * dk2) + G3;
-    const ThetaJac dk4 = A4 * (h * dk3) + G4;
-    *Gd = (h / 6.0) * (dk1 + 2.0 * dk2 + 2.0 * dk3 + dk4);
-  }
-  return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  StateJac A[4];
+  InputJac B[4];
+  ThetaJac G[4];
+  State out;
+  rk4Step<kNx>(x.data(), h,
+               [&](int s, const double* y, double* k) {
+                 const State ys = Eigen::Map<const State>(y);
+                 Eigen::Map<State> ks(k);
+                 ks = jac ? dynamics(ys, u, th, c, &A[s], Bd != nullptr ? &B[s] : nullptr,
+                                     Gd != nullptr ? &G[s] : nullptr)
+                          : dynamics(ys, u, th, c);
+               },
+               out.data());
+  if (Ad != nullptr) *Ad = StateJac::Identity() + rk4Sensitivity(A, A, h);
+  if (Bd != nullptr) *Bd = rk4Sensitivity(A, B, h);
+  if (Gd != nullptr) *Gd = rk4Sensitivity(A, G, h);
+  return out;
 }
 
 void normalizeQuat(State& x) {

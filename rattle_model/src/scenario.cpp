@@ -1,5 +1,7 @@
 #include "rattle/model/scenario.h"
 
+#include <limits>
+
 #include "rattle/model/config.h"
 
 namespace rattle {
@@ -24,6 +26,16 @@ Pose parsePose(const ConfigNode& n) {
 }
 
 }  // namespace
+
+const EnumNames<ProcessNoise::Model>& ProcessNoise::modelNames() {
+  static const EnumNames<Model> names{{"none", Model::kNone}, {"gaussian", Model::kGaussian}, {"bounded", Model::kBounded}};
+  return names;
+}
+
+const EnumNames<InformationWeighting::Mode>& InformationWeighting::modeNames() {
+  static const EnumNames<Mode> names{{"none", Mode::kNone}, {"covariance", Mode::kCovariance}, {"fixed", Mode::kFixed}};
+  return names;
+}
 
 RobotDescription RobotDescription::load(const std::string& file) {
   const ConfigNode root = ConfigNode::loadFile(file);
@@ -110,14 +122,9 @@ Scenario Scenario::load(const std::string& file) {
 
   if (root.has("process_noise")) {
     const ConfigNode pn = root["process_noise"];
-    const std::string m = pn.getEnum("model", {"none", "gaussian", "bounded"});
-    s.process_noise.model = m == "none"       ? ProcessNoise::Model::kNone
-                            : m == "gaussian" ? ProcessNoise::Model::kGaussian
-                                              : ProcessNoise::Model::kBounded;
-    s.process_noise.force_sigma = pn.getVector("force_sigma", 3);
-    s.process_noise.torque_sigma = pn.getVector("torque_sigma", 3);
-    if ((s.process_noise.force_sigma.array() < 0).any()) pn.fail("force_sigma", "non-negative values");
-    if ((s.process_noise.torque_sigma.array() < 0).any()) pn.fail("torque_sigma", "non-negative values");
+    s.process_noise.model = pn.getEnum("model", ProcessNoise::modelNames());
+    s.process_noise.force_sigma = pn.getNonNegativeVector("force_sigma", 3);
+    s.process_noise.torque_sigma = pn.getNonNegativeVector("torque_sigma", 3);
   }
   if (root.has("sensor_noise")) {
     const ConfigNode sn = root["sensor_noise"];
@@ -130,17 +137,12 @@ Scenario Scenario::load(const std::string& file) {
   }
   if (root.has("information_weighting")) {
     const ConfigNode iw = root["information_weighting"];
-    const std::string m = iw.getEnum("mode", {"none", "covariance", "fixed"});
-    s.information.mode = m == "none"         ? InformationWeighting::Mode::kNone
-                         : m == "covariance" ? InformationWeighting::Mode::kCovariance
-                                             : InformationWeighting::Mode::kFixed;
+    s.information.mode = iw.getEnum("mode", InformationWeighting::modeNames());
     if (s.information.mode == InformationWeighting::Mode::kFixed) {
-      s.information.fixed_gamma = iw.getVector("fixed_gamma", 4);
-      if ((s.information.fixed_gamma.array() < 0).any()) iw.fail("fixed_gamma", "non-negative weights");
+      s.information.fixed_gamma = iw.getNonNegativeVector("fixed_gamma", 4);
     }
   }
-  const int seed = root.getIntOr("seed", 1);
-  if (seed < 0) root.fail("seed", "a non-negative integer", std::to_string(seed));
+  const int seed = root.has("seed") ? root.getIntInRange("seed", 0, std::numeric_limits<int>::max()) : 1;
   s.seed = static_cast<unsigned int>(seed);
   return s;
 }

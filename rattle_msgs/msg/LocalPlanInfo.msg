@@ -4,7 +4,7 @@ Header header                  # stamp = start time of the plan it describes; fr
 uint32 plan_id                 # plan_id of that rattle/Trajectory
 string source                  # "local" (a planned trajectory) or "fallback" (the global plan's segment)
 string status                  # solved | solved_acceptable | timeout_feasible | failed_feasible |
-                               # timeout_no_feasible | failed_no_feasible | invalid_input
+                               # timeout_no_feasible | failed_no_feasible | cancelled | invalid_input
 string message                 # solver or validation detail
 float64[4] fisher_diag         # diag(F) of the plan, order [m, Ixx, Iyy, Izz], units kg^-2, (kg m^2)^-2
 float64[4] gamma               # information weights Gamma used

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "rattle/model/bench_json.h"
+#include "rattle/test_support/bench_json.h"
 #include "rattle/model/scenario.h"
 #include "rattle/sim/sim_config.h"
 #include "rattle/sim/simulator.h"
@@ -16,7 +16,7 @@ using rattle::model::Input;
 
 namespace {
 
-rattle::model::BenchEntries::mapped_type run(const rattle::model::Scenario& sc, const rattle::sim::SimSettings& s,
+rattle::test_support::BenchEntries::mapped_type run(const rattle::model::Scenario& sc, const rattle::sim::SimSettings& s,
                                              double sim_seconds) {
   rattle::sim::Simulator sim(sc, s);
   const int n = static_cast<int>(std::lround(sim_seconds / sim.period()));
@@ -38,9 +38,9 @@ rattle::model::BenchEntries::mapped_type run(const rattle::model::Scenario& sc, 
     step_us.push_back(std::chrono::duration<double, std::micro>(b - a).count());
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return {{"step_us_p50", rattle::model::percentile(step_us, 50)},
-          {"step_us_p99", rattle::model::percentile(step_us, 99)},
-          {"step_us_max", rattle::model::percentile(step_us, 100)},
+  return {{"step_us_p50", rattle::test_support::percentile(step_us, 50)},
+          {"step_us_p99", rattle::test_support::percentile(step_us, 99)},
+          {"step_us_max", rattle::test_support::percentile(step_us, 100)},
           {"max_real_time_factor", sim_seconds / wall},
           {"integrator_accuracy", s.integrator_accuracy},
           {"sim_seconds", sim_seconds}};
@@ -53,7 +53,7 @@ int main() {
   const rattle::model::Scenario sc = rattle::model::Scenario::load(root + "/config/scenarios/iss_two_walls.yaml");
   rattle::sim::SimSettings s = rattle::sim::loadSimNodeConfig(root + "/config/sim.yaml").sim;
   s.sensor_rate_hz = sc.sensor_noise.rate_hz;
-  rattle::model::BenchEntries entries;
+  rattle::test_support::BenchEntries entries;
   entries["sim_core_step_shipped_accuracy"] = run(sc, s, 300.0);
   s.integrator_accuracy = 1e-6;
   entries["sim_core_step_accuracy_1e-6"] = run(sc, s, 300.0);
@@ -61,7 +61,7 @@ int main() {
     std::printf("%s: p50 %.1f us, p99 %.1f us, max RTF %.0fx\n", e.first.c_str(), e.second.at("step_us_p50"),
                 e.second.at("step_us_p99"), e.second.at("max_real_time_factor"));
   }
-  if (!rattle::model::writeBenchJson(entries, "sim")) {
+  if (!rattle::test_support::writeBenchJson(entries, "sim")) {
     std::printf("cannot write results/bench/sim.json\n");
     return 1;
   }

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "rattle/model/bench_json.h"
+#include "rattle/test_support/bench_json.h"
 #include "rattle/model/rigid_body.h"
 #include "rattle/tube_mpc/plan.h"
 #include "rattle/tube_mpc/tube_mpc.h"
@@ -18,7 +18,7 @@
 #endif
 
 using namespace rattle::tube_mpc;
-using rattle::model::BenchEntries;
+using rattle::test_support::BenchEntries;
 using rattle::model::TransState;
 using rattle::model::Vec3;
 using Clock = std::chrono::steady_clock;
@@ -120,8 +120,8 @@ void timeSolvers(std::vector<QpCase>& qps, const std::string& suffix, BenchEntri
     c.v_active_set = v;
   }
   (*entries)["tube_mpc/qp_active_set" + suffix] = {
-      {"median_us", rattle::model::percentile(as_us, 50)},
-      {"p99_us", rattle::model::percentile(as_us, 99)},
+      {"median_us", rattle::test_support::percentile(as_us, 50)},
+      {"p99_us", rattle::test_support::percentile(as_us, 99)},
       {"qps", static_cast<double>(qps.size())},
       {"mean_active_bounds", static_cast<double>(active_total) / qps.size()}};
 #ifdef RATTLE_HAVE_IPOPT
@@ -143,8 +143,8 @@ void timeSolvers(std::vector<QpCase>& qps, const std::string& suffix, BenchEntri
     if (st != Ipopt::Solve_Succeeded && st != Ipopt::Solved_To_Acceptable_Level) ++ip_fail;
     max_diff = std::max(max_diff, (nlp->solution() - c.v_active_set).cwiseAbs().maxCoeff());
   }
-  (*entries)["tube_mpc/qp_ipopt" + suffix] = {{"median_us", rattle::model::percentile(ip_us, 50)},
-                                              {"p99_us", rattle::model::percentile(ip_us, 99)},
+  (*entries)["tube_mpc/qp_ipopt" + suffix] = {{"median_us", rattle::test_support::percentile(ip_us, 50)},
+                                              {"p99_us", rattle::test_support::percentile(ip_us, 99)},
                                               {"failures", static_cast<double>(ip_fail)},
                                               {"max_solution_diff_N", max_diff}};
 #endif
@@ -214,9 +214,9 @@ int main() {
       for (int a = 0; a < 3; ++a) noise(a) = s.force_floor_N(a) * uni(rng);
       x = rattle::model::DoubleIntegrator::step(x, r.force_world + noise, m_true, s.dt_s);
     }
-    entries["tube_mpc/step"] = {{"median_ms", rattle::model::percentile(step_ms, 50)},
-                                {"p99_ms", rattle::model::percentile(step_ms, 99)},
-                                {"max_ms", rattle::model::percentile(step_ms, 100)},
+    entries["tube_mpc/step"] = {{"median_ms", rattle::test_support::percentile(step_ms, 50)},
+                                {"p99_ms", rattle::test_support::percentile(step_ms, 99)},
+                                {"max_ms", rattle::test_support::percentile(step_ms, 100)},
                                 {"steps", static_cast<double>(steps)},
                                 {"recentres", static_cast<double>(mpc.recentreCount())},
                                 {"tube_updates", static_cast<double>(mpc.tubeUpdates())}};
@@ -251,8 +251,8 @@ int main() {
       }
       us.push_back(elapsedUs(t0));
     }
-    entries["tube_mpc/mrpi"] = {{"median_us", rattle::model::percentile(us, 50)},
-                                {"p99_us", rattle::model::percentile(us, 99)},
+    entries["tube_mpc/mrpi"] = {{"median_us", rattle::test_support::percentile(us, 50)},
+                                {"p99_us", rattle::test_support::percentile(us, 99)},
                                 {"s", static_cast<double>(m.axis[0].mrpi.s)},
                                 {"alpha", m.axis[0].mrpi.alpha},
                                 {"checksum", sink > 0 ? 1.0 : 0.0}};
@@ -263,8 +263,8 @@ int main() {
       upd.push_back(elapsedUs(t0));
       sink += mm.axis[0].tightening_N;
     }
-    entries["tube_mpc/tube_update"] = {{"median_us", rattle::model::percentile(upd, 50)},
-                                       {"p99_us", rattle::model::percentile(upd, 99)}};
+    entries["tube_mpc/tube_update"] = {{"median_us", rattle::test_support::percentile(upd, 50)},
+                                       {"p99_us", rattle::test_support::percentile(upd, 99)}};
   }
 
   // --- tube size against the mass uncertainty ---
@@ -298,7 +298,7 @@ int main() {
     for (const auto& kv : e.second) std::printf(" %s=%.4g", kv.first.c_str(), kv.second);
     std::printf("\n");
   }
-  if (!rattle::model::writeBenchJson(entries, "tube_mpc")) {
+  if (!rattle::test_support::writeBenchJson(entries, "tube_mpc")) {
     std::fprintf(stderr, "cannot write results/bench/tube_mpc.json\n");
     return 1;
   }

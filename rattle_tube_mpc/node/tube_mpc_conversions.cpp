@@ -3,35 +3,12 @@
 #include <cmath>
 
 #include "rattle/msgs/conversions.h"
+#include "rattle/msgs/trajectory_msg.h"
 
 namespace rattle {
 namespace tube_mpc_node {
 
 using model::Vec3;
-
-bool fromMsg(const rattle::Trajectory& m, const Eigen::Quaterniond& default_q, tube_mpc::Plan* plan, std::string* why) {
-  plan->points.clear();
-  plan->points.reserve(m.points.size());
-  const double t0 = m.header.stamp.toSec();
-  for (const auto& p : m.points) {
-    tube_mpc::PlanPoint q;
-    q.t_s = t0 + p.time_from_start.toSec();
-    q.r_world = msgs::fromMsg(p.position);
-    q.v_world = msgs::fromMsg(p.velocity);
-    Eigen::Quaterniond quat = msgs::fromMsg(p.orientation);
-    if (quat.coeffs().isZero(0.0)) {
-      quat = default_q;
-    } else if (std::isfinite(quat.norm()) && std::abs(quat.norm() - 1.0) < 1e-3) {
-      quat.normalize();
-    }
-    q.q_world_body = quat;
-    q.omega_body = msgs::fromMsg(p.angular_velocity);
-    q.force_world = msgs::fromMsg(p.force_world);
-    q.torque_body = msgs::fromMsg(p.torque_body);
-    plan->points.push_back(q);
-  }
-  return plan->valid(why);
-}
 
 std::vector<Eigen::Vector2d> simplifyConvexPolygon(const std::vector<Eigen::Vector2d>& v, double tolerance) {
   const size_t n = v.size();
@@ -108,21 +85,16 @@ void fillStep(const tube_mpc::StepResult& r, rattle::TubeStatus* m) {
 
 rattle::Trajectory nominalToMsg(const tube_mpc::StepResult& r, double dt, const ros::Time& stamp,
                                 const std::string& frame, uint32_t id) {
-  rattle::Trajectory m;
-  m.header.stamp = stamp;
-  m.header.frame_id = frame;
-  m.source = "tube_nominal";
-  m.plan_id = id;
+  model::Trajectory nominal;  // translational: no attitude; the first step's nominal force
   for (int k = 0; k <= r.horizon; ++k) {
-    rattle::TrajectoryPoint p;
-    p.time_from_start = ros::Duration(k * dt);
-    p.position = msgs::toPointMsg(r.nominal_world.col(k).head<3>());
-    p.velocity = msgs::toMsg(Vec3(r.nominal_world.col(k).tail<3>()));
-    p.orientation.w = 0.0;  // translational plan: no attitude
-    m.points.push_back(p);
+    model::TrajectoryPoint p;
+    p.t_s = stamp.toSec() + k * dt;
+    p.r_world = r.nominal_world.col(k).head<3>();
+    p.v_world = r.nominal_world.col(k).tail<3>();
+    if (k == 0) p.force_world = r.v_world;
+    nominal.add(p);
   }
-  if (!m.points.empty()) m.points.front().force_world = msgs::toMsg(r.v_world);
-  return m;
+  return msgs::toMsg(nominal, stamp.toSec(), frame, "tube_nominal", id, false);
 }
 
 visualization_msgs::MarkerArray tubeMarkers(const tube_mpc::StepResult& r, const tube_mpc::TubeModel& mdl,

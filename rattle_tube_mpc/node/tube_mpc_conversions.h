@@ -1,5 +1,5 @@
 #pragma once
-// Message conversions of rattle_tube_mpc_node (the only place that knows both the core and ROS types).
+// Message conversions of rattle_tube_mpc_node (rattle/Trajectory: rattle/msgs/trajectory_msg.h).
 #include <rattle/Trajectory.h>
 #include <rattle/TubeStatus.h>
 #include <visualization_msgs/MarkerArray.h>
@@ -12,10 +12,6 @@
 
 namespace rattle {
 namespace tube_mpc_node {
-
-/// Trajectory -> Plan with absolute row times (header.stamp + time_from_start). An all-zero
-/// quaternion (a translational plan) takes `default_q`. Returns false with `why` when invalid.
-bool fromMsg(const rattle::Trajectory& m, const Eigen::Quaterniond& default_q, tube_mpc::Plan* plan, std::string* why);
 
 /// Vertices of a convex counter-clockwise polygon with those removed whose distance to the chord
 /// of their neighbours is below `tolerance` times the polygon's extent (per coordinate, so both

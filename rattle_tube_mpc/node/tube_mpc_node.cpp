@@ -17,6 +17,7 @@
 #include "rattle/msgs/conversions.h"
 #include "rattle/msgs/names.h"
 #include "rattle/msgs/node_support.h"
+#include "rattle/msgs/trajectory_msg.h"
 #include "rattle/tube_mpc/attitude_control.h"
 #include "rattle/tube_mpc/plan.h"
 #include "rattle/tube_mpc/tube_mpc.h"
@@ -72,10 +73,8 @@ class TubeMpcNode {
     if (!m.header.frame_id.empty() && m.header.frame_id != world_frame_) {
       return invalidOdom("frame '" + m.header.frame_id + "', expected '" + world_frame_ + "'");
     }
-    const double qn = std::sqrt(
-        m.pose.pose.orientation.x * m.pose.pose.orientation.x + m.pose.pose.orientation.y * m.pose.pose.orientation.y +
-        m.pose.pose.orientation.z * m.pose.pose.orientation.z + m.pose.pose.orientation.w * m.pose.pose.orientation.w);
-    if (std::abs(qn - 1.0) > 1e-3) return invalidOdom("quaternion norm " + std::to_string(qn));
+    const Eigen::Quaterniond q = msgs::fromMsg(m.pose.pose.orientation);
+    if (!model::isUnitQuaternion(q)) return invalidOdom("quaternion norm " + std::to_string(q.norm()));
     x_ = msgs::fromOdometry(m);
     odom_stamp_ = m.header.stamp.isZero() ? ros::Time::now() : m.header.stamp;
     odom_invalid_ = false;
@@ -117,7 +116,7 @@ class TubeMpcNode {
     tmpc::Plan p;
     std::string why;
     const Eigen::Quaterniond q_default = selector_.select(ros::Time::now().toSec()).hold.q_world_body;
-    if (!tube_mpc_node::fromMsg(m, q_default, &p, &why)) {
+    if (!msgs::fromMsg(m, q_default, &p, &why)) {
       rejects_.reject(what, why);
       return;
     }

@@ -1,6 +1,7 @@
 #include "rattle/tube_mpc/settings.h"
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "rattle/model/config.h"
@@ -12,21 +13,22 @@ namespace tube_mpc {
 
 using model::ConfigNode;
 
+const model::EnumNames<WorldForceLimit>& worldForceLimitNames() {
+  static const model::EnumNames<WorldForceLimit> names{{"inscribed", WorldForceLimit::kInscribed},
+                                                       {"body_box", WorldForceLimit::kBodyBox}};
+  return names;
+}
+
 TubeMpcSettings TubeMpcSettings::load(const std::string& file) {
   const ConfigNode root = ConfigNode::loadFile(file);
   TubeMpcSettings s;
 
   const ConfigNode c = root["controller"];
   s.dt_s = c.getPositive("dt");
-  s.horizon_steps = c.getInt("horizon_steps");
-  if (s.horizon_steps < 2 || s.horizon_steps > kMaxHorizon) {
-    c.fail("horizon_steps", "an integer in [2, " + std::to_string(kMaxHorizon) + "]", std::to_string(s.horizon_steps));
-  }
+  s.horizon_steps = c.getIntInRange("horizon_steps", 2, kMaxHorizon);
   s.wrench_rate_hz = c.getPositive("wrench_rate_hz");
   if (s.wrench_rate_hz * s.dt_s < 1.0) c.fail("wrench_rate_hz", "at least 1 / dt (one wrench per MPC step)");
-  s.world_force_limit = c.getEnum("world_force_limit", {"inscribed", "body_box"}) == "inscribed"
-                            ? WorldForceLimit::kInscribed
-                            : WorldForceLimit::kBodyBox;
+  s.world_force_limit = c.getEnum("world_force_limit", worldForceLimitNames());
 
   const ConfigNode w = root["nominal_weights"];
   s.q_position = w.getNonNegative("position");
@@ -46,7 +48,8 @@ TubeMpcSettings TubeMpcSettings::load(const std::string& file) {
   s.force_floor_N = d.getPositiveVector("force_floor", 3);
   s.position_floor_m = d.getNonNegative("position_floor");
   s.velocity_floor_mps = d.getNonNegative("velocity_floor");
-  s.allow_reduced_coverage = d.getEnum("on_infeasible", {"reduce_coverage", "reject"}) == "reduce_coverage";
+  static const model::EnumNames<bool> on_infeasible{{"reduce_coverage", true}, {"reject", false}};
+  s.allow_reduced_coverage = d.getEnum("on_infeasible", on_infeasible);
   s.min_nominal_force_fraction = d.getNonNegative("min_nominal_force_fraction");
   if (s.min_nominal_force_fraction >= 1.0) d.fail("min_nominal_force_fraction", "a number in [0, 1)");
 
@@ -56,8 +59,7 @@ TubeMpcSettings TubeMpcSettings::load(const std::string& file) {
   s.tube_min_update_period_s = m.getNonNegative("min_update_period");
 
   const ConfigNode q = root["qp"];
-  s.qp_max_iterations = q.getInt("max_iterations");
-  if (s.qp_max_iterations < 1) q.fail("max_iterations", "a positive integer");
+  s.qp_max_iterations = q.getIntInRange("max_iterations", 1, std::numeric_limits<int>::max());
 
   const ConfigNode a = root["attitude_control"];
   s.attitude_natural_frequency_radps = a.getPositive("natural_frequency");

@@ -6,7 +6,7 @@
 #include <cstdlib>
 #include <new>
 
-#include "rattle/model/alloc_counter.h"
+#include "rattle/test_support/alloc_counter.h"
 #include "rattle/model/rigid_body.h"
 #include "rattle/tube_mpc/attitude_control.h"
 #include "rattle/tube_mpc/tube_mpc.h"
@@ -21,7 +21,7 @@ TEST(NoAllocation, ControlStepDoesNotAllocate) {
   const Reference ref = Reference::hold(rattle::model::Vec3(0.2, -0.1, 0.05), s.horizon_steps);
   rattle::model::TransState x = rattle::model::TransState::Zero();
   StepResult r = mpc.step(0.0, x, ref);  // first step: cold start
-  const unsigned long n0 = rattle::model::allocationCount();
+  const unsigned long n0 = rattle::test_support::allocationCount();
   const AttitudeControlGains g = attitudeGains(s);
   AttitudeReference att_ref;
   att_ref.tau_body = rattle::model::Vec3(0.01, -0.005, 0.002);
@@ -35,11 +35,11 @@ TEST(NoAllocation, ControlStepDoesNotAllocate) {
                                rattle::model::Vec3(0.15, 0.14, 0.16), rattle::model::Vec3::Constant(0.015))
                    .tau_body;
   }
-  EXPECT_EQ(rattle::model::allocationCount() - n0, 0u);
+  EXPECT_EQ(rattle::test_support::allocationCount() - n0, 0u);
   // The counter itself works: a tube update (polygon vertices) does allocate.
-  const unsigned long n1 = rattle::model::allocationCount();
+  const unsigned long n1 = rattle::test_support::allocationCount();
   mpc.applyEstimate(100.0, 9.6, 0.01);
-  EXPECT_GT(rattle::model::allocationCount() - n1, 0u);
+  EXPECT_GT(rattle::test_support::allocationCount() - n1, 0u);
   EXPECT_EQ(r.status, StepStatus::kOk);
   EXPECT_GT(tau_sum.norm(), 0.0);  // the attitude law ran
   EXPECT_LT((x.head<3>() - rattle::model::Vec3(0.2, -0.1, 0.05)).norm(), 0.02);  // it did control

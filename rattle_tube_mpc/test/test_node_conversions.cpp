@@ -1,4 +1,4 @@
-// Message conversions of the node (no roscore): Trajectory -> Plan and the TubeStatus fields.
+// Message conversions of the node (no roscore): the TubeStatus fields (rattle/Trajectory: rattle_msgs' test).
 #include <algorithm>
 
 #include <gtest/gtest.h>
@@ -11,50 +11,6 @@
 #include "rattle/msgs/conversions.h"
 
 using namespace rattle;
-
-namespace {
-
-rattle::Trajectory makeTrajectory(double stamp_s, int rows, bool with_attitude) {
-  rattle::Trajectory m;
-  m.header.stamp = ros::Time(stamp_s);
-  m.header.frame_id = "world";
-  for (int i = 0; i < rows; ++i) {
-    rattle::TrajectoryPoint p;
-    p.time_from_start = ros::Duration(0.3 * i);
-    p.position = msgs::toPointMsg(model::Vec3(10.8, -9.6 + 0.01 * i, 4.8));
-    p.velocity = msgs::toMsg(model::Vec3(0.0, 0.01 / 0.3, 0.0));
-    if (with_attitude) p.orientation = msgs::toMsg(Eigen::Quaterniond(0.7071068, 0, 0, -0.7071068));
-    p.force_world = msgs::toMsg(model::Vec3(0.0, 0.001 * i, 0.0));
-    m.points.push_back(p);
-  }
-  return m;
-}
-
-}  // namespace
-
-TEST(NodeConversions, TrajectoryToPlanUsesAbsoluteTimes) {
-  tube_mpc::Plan plan;
-  std::string why;
-  const Eigen::Quaterniond hold(Eigen::AngleAxisd(0.3, model::Vec3::UnitZ()));
-  ASSERT_TRUE(tube_mpc_node::fromMsg(makeTrajectory(100.0, 5, false), hold, &plan, &why)) << why;
-  ASSERT_EQ(plan.points.size(), 5u);
-  EXPECT_DOUBLE_EQ(plan.startTime(), 100.0);
-  EXPECT_NEAR(plan.endTime(), 101.2, 1e-9);
-  EXPECT_NEAR(plan.points[3].r_world.y(), -9.57, 1e-12);
-  EXPECT_NEAR(plan.points[2].force_world.y(), 0.002, 1e-15);
-  EXPECT_TRUE(plan.points[0].q_world_body.isApprox(hold));  // translational plan: hold attitude
-
-  ASSERT_TRUE(tube_mpc_node::fromMsg(makeTrajectory(5.0, 3, true), hold, &plan, &why));
-  EXPECT_NEAR(plan.points[1].q_world_body.z(), -0.7071068, 1e-6);
-
-  rattle::Trajectory bad = makeTrajectory(5.0, 3, true);
-  bad.points[2].time_from_start = ros::Duration(0.1);
-  EXPECT_FALSE(tube_mpc_node::fromMsg(bad, hold, &plan, &why));
-  bad = makeTrajectory(5.0, 3, true);
-  bad.points[1].orientation.w = 3.0;
-  EXPECT_FALSE(tube_mpc_node::fromMsg(bad, hold, &plan, &why));
-  EXPECT_FALSE(tube_mpc_node::fromMsg(rattle::Trajectory(), hold, &plan, &why));
-}
 
 TEST(NodeConversions, StatusCarriesTheTube) {
   const tube_mpc::TubeMpcSettings s =

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "rattle/model/enum_names.h"
 #include "rattle/model/types.h"
 
 namespace rattle {
@@ -17,10 +18,10 @@ using model::Vec3;
 /// same state space, propagator, validity checker, primitives and goal.
 enum class Algorithm { kRattle, kOmplRrt, kOmplKpiece1, kOmplSst, kOmplEst, kOmplPdst };
 
-/// Name used in the config file and the benchmark ("rattle", "ompl_rrt", ...).
+/// The names used in the config file and the benchmark ("rattle", "ompl_rrt", ...).
+const model::EnumNames<Algorithm>& algorithmNames();
+/// algorithmNames().name(a).
 const char* toString(Algorithm a);
-/// Inverse of toString; returns false for an unknown name.
-bool algorithmFromString(const std::string& name, Algorithm* a);
 /// Every algorithm, in benchmark order.
 std::vector<Algorithm> allAlgorithms();
 

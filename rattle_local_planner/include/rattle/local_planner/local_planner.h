@@ -35,7 +35,8 @@ enum class PlanStatus {
   kFailedFeasible,       ///< solver failed; the best feasible iterate is returned
   kTimeoutNoFeasible,    ///< budget exhausted before any feasible iterate: no plan
   kFailedNoFeasible,     ///< solver failed (e.g. infeasible problem) without a feasible iterate: no plan
-  kInvalidInput,         ///< request rejected (message says why): no plan
+  kCancelled,            ///< stopped by cancel() before it converged: no plan (the caller abandoned it)
+  kInvalidInput,         ///< request rejected (invalid_reason, message says more): no plan
 };
 const char* toString(PlanStatus s);
 /// True when the result carries a usable (feasible) plan.
@@ -64,8 +65,35 @@ struct PlanRequest {
   std::optional<Vec3> force_max_world;
 };
 
+/// Why a request is invalid (LocalPlanner::validate).
+enum class InvalidReason {
+  kNone,
+  kEmptyReference,         ///< no reference (global plan) or an empty one
+  kStateNotFinite,
+  kQuaternionNotUnit,      ///< | |q| - 1 | > model::kUnitQuaternionTolerance
+  kThetaNotPositive,
+  kCovarianceNotFinite,
+  kCovarianceNotSymmetric,
+  kCovarianceNotPositiveDefinite,
+  kMotionTrackedNegative,  ///< motion_tracked_s NaN or < 0
+  kBoundsInvalid,
+  kObstacleInvalid,
+  kRobotRadiusNegative,
+  kGammaInvalid,           ///< an override Gamma not finite or negative
+  kForceLimitInvalid,      ///< force_max_world not finite or not positive
+};
+const char* toString(InvalidReason r);
+
+/// The outcome of LocalPlanner::validate: the reason and a message for people.
+struct RequestCheck {
+  InvalidReason reason{InvalidReason::kNone};
+  std::string message;
+  bool valid() const { return reason == InvalidReason::kNone; }
+};
+
 struct LocalPlan {
   PlanStatus status{PlanStatus::kInvalidInput};
+  InvalidReason invalid_reason{InvalidReason::kNone};  ///< with kInvalidInput: why
   std::string message;
   double t0_s{0.0};
   double dt_s{0.0};
@@ -135,8 +163,7 @@ class LocalPlanner {
   LocalPlan plan(const PlanRequest& req);
   /// Forgets the previous solution (next plan is a cold start).
   void resetWarmStart();
-  /// Asks plan() to stop at its next iteration (it then returns as on a timeout: the best
-  /// feasible iterate, or none). Thread-safe. The request stays until resetCancel(), so a cancel
+  /// Asks plan() to stop at its next iteration (it then returns kCancelled, no plan). Thread-safe. The request stays until resetCancel(), so a cancel
   /// that arrives just before plan() starts is not lost; plans made meanwhile stop at once.
   void cancel() { cancel_.store(true); }
   void resetCancel() { cancel_.store(false); }
@@ -144,8 +171,8 @@ class LocalPlanner {
   const model::MeasurementModel& measurementModel() const { return measurement_; }
   /// Gamma that plan() would use for this request.
   Theta gammaFor(const PlanRequest& req) const;
-  /// Validation of a request ("" when valid).
-  std::string validate(const PlanRequest& req) const;
+  /// Validation of a request (valid() when it may be planned).
+  RequestCheck validate(const PlanRequest& req) const;
 
  private:
   struct WarmStart;

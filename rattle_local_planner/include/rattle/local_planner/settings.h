@@ -15,7 +15,7 @@ using model::Vec4;
 
 /// Covariance-based information weighting (paper, figure "CovarWeight").
 struct CovarWeightSettings {
-  enum class Mode { kNone, kCovariance, kFixed };
+  using Mode = model::InformationWeighting::Mode;  ///< the scenario's information_weighting.mode
   Mode mode{Mode::kCovariance};
   double alpha{2.2};  ///< tolerance factor above the floor (-)
   double beta{5.0};   ///< decay rate (-)
@@ -38,7 +38,9 @@ enum class WorldForceConstraint {
   kWorldBox,  ///< |(R(q_k) F_k)_i| <= force_max_world_i at each node's attitude (exact, 3 rows per stage)
   kBall,      ///< |F_k| <= min_i force_max_world_i (attitude-free, 1 row per stage, conservative)
 };
+const model::EnumNames<WorldForceConstraint>& worldForceConstraintNames();  ///< world_box, ball, none
 const char* toString(WorldForceConstraint c);
+const model::EnumNames<FisherVariant>& fisherVariantNames();  ///< prior_aware, plain
 
 struct LocalPlannerSettings {
   // Horizon

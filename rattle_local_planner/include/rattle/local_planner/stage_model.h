@@ -6,8 +6,9 @@
 /// With the centre of mass at CM0 (c = 0, as RATTLE assumes):
 /// \f[ \dot r = v,\quad \dot v = R(q) F / m,\quad \dot q = \tfrac12 q \otimes (0, \omega),\quad
 ///     \dot\omega_i = (\tau_i - (I_k - I_j)\,\omega_j \omega_k) / I_i \f]
-/// ((i, j, k) cyclic), which is the model's rigid_body.h dynamics; rk4Rigid is one RK4 step of it
-/// and equals model::rk4Step.
+/// ((i, j, k) cyclic): the model's rates (rattle/model/rigid_body_rates.h, the one rate function of
+/// rigid_body.h's dynamics) and the model's RK4 step (rattle/model/rk4.h), so rk4Rigid equals
+/// model::rk4Step.
 ///
 /// Sensitivities to I = [Ixx, Iyy, Izz] (3x3, row-major, S(r, c) = S[3 r + c]). Euler's equations
 /// depend on omega, tau and I only, so the omega block of rk4Step is the RK4 step of the omega
@@ -18,68 +19,26 @@
 /// (S_phi: body-frame attitude error) taken together with omega (RK4 commutes with
 /// differentiation). rk4AttitudeInformation implements it with the filter-gain terms of
 /// information.h added (zero gains: the plain sensitivities).
+#include "rattle/model/rigid_body_rates.h"
+#include "rattle/model/rk4.h"
+
 namespace rattle {
 namespace local_planner {
 
-/// Continuous 13-state dynamics; x = [r, v, q (w first), omega], u = [F_body, tau_body].
-template <typename T>
-void rigidBodyRates(const T* x, const T* u, double inv_mass, const double* inertia, T* f) {
-  const T& qw = x[6];
-  const T& qx = x[7];
-  const T& qy = x[8];
-  const T& qz = x[9];
-  const T a0 = u[0] * inv_mass;
-  const T a1 = u[1] * inv_mass;
-  const T a2 = u[2] * inv_mass;
-  // R(q) a = (w^2 - |qv|^2) a + 2 (qv . a) qv + 2 w qv x a
-  const T s = qw * qw - (qx * qx + qy * qy + qz * qz);
-  const T d = 2.0 * (qx * a0 + qy * a1 + qz * a2);
-  const T tw = 2.0 * qw;
-  f[0] = x[3];
-  f[1] = x[4];
-  f[2] = x[5];
-  f[3] = s * a0 + d * qx + tw * (qy * a2 - qz * a1);
-  f[4] = s * a1 + d * qy + tw * (qz * a0 - qx * a2);
-  f[5] = s * a2 + d * qz + tw * (qx * a1 - qy * a0);
-  const T& w0 = x[10];
-  const T& w1 = x[11];
-  const T& w2 = x[12];
-  f[6] = -0.5 * (qx * w0 + qy * w1 + qz * w2);
-  f[7] = 0.5 * (qw * w0 + (qy * w2 - qz * w1));
-  f[8] = 0.5 * (qw * w1 + (qz * w0 - qx * w2));
-  f[9] = 0.5 * (qw * w2 + (qx * w1 - qy * w0));
-  for (int i = 0; i < 3; ++i) {
-    const int j = (i + 1) % 3;
-    const int k = (i + 2) % 3;
-    f[10 + i] = (u[3 + i] - (inertia[k] - inertia[j]) * (x[10 + j] * x[10 + k])) * (1.0 / inertia[i]);
-  }
-}
+using model::rigidBodyRates;
 
-/// World force R(q) F of a body force F at attitude q (w first), with the quadratic form of
-/// rigidBodyRates, (w^2 - |qv|^2) F + 2 (qv . F) qv + 2 w qv x F: the world force the plan row
-/// carries to the tube MPC (exact for unit q, |q|^2 R(q/|q|) F otherwise, as in the dynamics).
+/// World force R(q) F of a body force F at attitude q (w first), with the quadratic form of the
+/// rates (model::rotateQuadratic): the world force the plan row carries to the tube MPC (exact for
+/// unit q, |q|^2 R(q/|q|) F otherwise, as in the dynamics).
 template <typename T>
 void worldForce(const T* q, const T* f, T* out) {
-  const T s = q[0] * q[0] - (q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-  const T d = 2.0 * (q[1] * f[0] + q[2] * f[1] + q[3] * f[2]);
-  const T tw = 2.0 * q[0];
-  out[0] = s * f[0] + d * q[1] + tw * (q[2] * f[2] - q[3] * f[1]);
-  out[1] = s * f[1] + d * q[2] + tw * (q[3] * f[0] - q[1] * f[2]);
-  out[2] = s * f[2] + d * q[3] + tw * (q[1] * f[1] - q[2] * f[0]);
+  model::rotateQuadratic(q, f, out);
 }
 
-/// One RK4 step of rigidBodyRates with u held over h.
+/// One RK4 step (model::rk4Step) of the rates with u held over h.
 template <typename T>
 void rk4Rigid(const T* x, const T* u, double inv_mass, const double* inertia, double h, T* out) {
-  T k1[13], k2[13], k3[13], k4[13], y[13];
-  rigidBodyRates(x, u, inv_mass, inertia, k1);
-  for (int i = 0; i < 13; ++i) y[i] = x[i] + (0.5 * h) * k1[i];
-  rigidBodyRates(y, u, inv_mass, inertia, k2);
-  for (int i = 0; i < 13; ++i) y[i] = x[i] + (0.5 * h) * k2[i];
-  rigidBodyRates(y, u, inv_mass, inertia, k3);
-  for (int i = 0; i < 13; ++i) y[i] = x[i] + h * k3[i];
-  rigidBodyRates(y, u, inv_mass, inertia, k4);
-  for (int i = 0; i < 13; ++i) out[i] = x[i] + (h / 6.0) * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+  model::rk4Step<model::kNx>(x, h, [&](int, const T* y, T* k) { rigidBodyRates(y, u, inv_mass, inertia, k); }, out);
 }
 
 /// Vector-Jacobian product of rigidBodyRates: xbar += mu^T df/dx, ubar += mu^T df/du
@@ -134,44 +93,13 @@ void rigidBodyRatesVjp(const T* x, const T* u, double inv_mass, const double* in
 template <typename T>
 void rk4RigidVjp(const T* x, const T* u, double inv_mass, const double* inertia, double h, const double* lambda,
                  T* xbar, T* ubar) {
-  T k1[13], k2[13], k3[13], y2[13], y3[13], y4[13], k4[13];
-  rigidBodyRates(x, u, inv_mass, inertia, k1);
-  for (int i = 0; i < 13; ++i) y2[i] = x[i] + (0.5 * h) * k1[i];
-  rigidBodyRates(y2, u, inv_mass, inertia, k2);
-  for (int i = 0; i < 13; ++i) y3[i] = x[i] + (0.5 * h) * k2[i];
-  rigidBodyRates(y3, u, inv_mass, inertia, k3);
-  for (int i = 0; i < 13; ++i) y4[i] = x[i] + h * k3[i];
-  (void)k4;
-  T kb1[13], kb2[13], kb3[13], kb4[13], yb[13];
-  for (int i = 0; i < 13; ++i) {
-    xbar[i] = T(lambda[i]);
-    kb1[i] = T(lambda[i] * h / 6.0);
-    kb2[i] = T(lambda[i] * h / 3.0);
-    kb3[i] = T(lambda[i] * h / 3.0);
-    kb4[i] = T(lambda[i] * h / 6.0);
-  }
+  T y[4][model::kNx], k[3][model::kNx];
+  model::rk4StagePoints<model::kNx>(x, h, [&](int, const T* ys, T* ks) { rigidBodyRates(ys, u, inv_mass, inertia, ks); },
+                                    y, k);
   for (int i = 0; i < 6; ++i) ubar[i] = T(0.0);
-  for (int i = 0; i < 13; ++i) yb[i] = T(0.0);
-  rigidBodyRatesVjp(y4, u, inv_mass, inertia, kb4, yb, ubar);
-  for (int i = 0; i < 13; ++i) {
-    xbar[i] += yb[i];
-    kb3[i] += h * yb[i];
-    yb[i] = T(0.0);
-  }
-  rigidBodyRatesVjp(y3, u, inv_mass, inertia, kb3, yb, ubar);
-  for (int i = 0; i < 13; ++i) {
-    xbar[i] += yb[i];
-    kb2[i] += (0.5 * h) * yb[i];
-    yb[i] = T(0.0);
-  }
-  rigidBodyRatesVjp(y2, u, inv_mass, inertia, kb2, yb, ubar);
-  for (int i = 0; i < 13; ++i) {
-    xbar[i] += yb[i];
-    kb1[i] += (0.5 * h) * yb[i];
-    yb[i] = T(0.0);
-  }
-  rigidBodyRatesVjp(x, u, inv_mass, inertia, kb1, yb, ubar);
-  for (int i = 0; i < 13; ++i) xbar[i] += yb[i];
+  model::rk4StepVjp<model::kNx>(
+      y, h, lambda,
+      [&](int, const T* ys, const T* mu, T* ybar) { rigidBodyRatesVjp(ys, u, inv_mass, inertia, mu, ybar, ubar); }, xbar);
 }
 
 /// Rates of the omega subsystem and of the filtered inertia sensitivities of the attitude channels;
@@ -284,58 +212,23 @@ void attitudeInformationRatesVjp(const T* z, const T* tau, const double* inertia
 template <typename T>
 void rk4AttitudeInformationVjp(const T* z, const T* tau, const double* inertia, const double* gain, double h,
                                const double* lambda, T* zbar, T* taubar) {
-  T k1[kNz], k2[kNz], k3[kNz], y2[kNz], y3[kNz], y4[kNz];
-  attitudeInformationRates(z, tau, inertia, gain, k1);
-  for (int i = 0; i < kNz; ++i) y2[i] = z[i] + (0.5 * h) * k1[i];
-  attitudeInformationRates(y2, tau, inertia, gain, k2);
-  for (int i = 0; i < kNz; ++i) y3[i] = z[i] + (0.5 * h) * k2[i];
-  attitudeInformationRates(y3, tau, inertia, gain, k3);
-  for (int i = 0; i < kNz; ++i) y4[i] = z[i] + h * k3[i];
-  T kb1[kNz], kb2[kNz], kb3[kNz], kb4[kNz], yb[kNz];
-  for (int i = 0; i < kNz; ++i) {
-    zbar[i] = T(lambda[i]);
-    kb1[i] = T(lambda[i] * h / 6.0);
-    kb2[i] = T(lambda[i] * h / 3.0);
-    kb3[i] = T(lambda[i] * h / 3.0);
-    kb4[i] = T(lambda[i] * h / 6.0);
-    yb[i] = T(0.0);
-  }
+  T y[4][kNz], k[3][kNz];
+  model::rk4StagePoints<kNz>(
+      z, h, [&](int, const T* ys, T* ks) { attitudeInformationRates(ys, tau, inertia, gain, ks); }, y, k);
   for (int i = 0; i < 3; ++i) taubar[i] = T(0.0);
-  attitudeInformationRatesVjp(y4, tau, inertia, gain, kb4, yb, taubar);
-  for (int i = 0; i < kNz; ++i) {
-    zbar[i] += yb[i];
-    kb3[i] += h * yb[i];
-    yb[i] = T(0.0);
-  }
-  attitudeInformationRatesVjp(y3, tau, inertia, gain, kb3, yb, taubar);
-  for (int i = 0; i < kNz; ++i) {
-    zbar[i] += yb[i];
-    kb2[i] += (0.5 * h) * yb[i];
-    yb[i] = T(0.0);
-  }
-  attitudeInformationRatesVjp(y2, tau, inertia, gain, kb2, yb, taubar);
-  for (int i = 0; i < kNz; ++i) {
-    zbar[i] += yb[i];
-    kb1[i] += (0.5 * h) * yb[i];
-    yb[i] = T(0.0);
-  }
-  attitudeInformationRatesVjp(z, tau, inertia, gain, kb1, yb, taubar);
-  for (int i = 0; i < kNz; ++i) zbar[i] += yb[i];
+  model::rk4StepVjp<kNz>(
+      y, h, lambda,
+      [&](int, const T* ys, const T* mu, T* ybar) {
+        attitudeInformationRatesVjp(ys, tau, inertia, gain, mu, ybar, taubar);
+      },
+      zbar);
 }
 
 /// One RK4 step of attitudeInformationRates with tau and the gains held over h;
 /// z = [omega (3), S_w (9), S_phi (9)].
 template <typename T>
 void rk4AttitudeInformation(const T* z, const T* tau, const double* inertia, const double* gain, double h, T* out) {
-  T k1[kNz], k2[kNz], k3[kNz], k4[kNz], y[kNz];
-  attitudeInformationRates(z, tau, inertia, gain, k1);
-  for (int i = 0; i < kNz; ++i) y[i] = z[i] + (0.5 * h) * k1[i];
-  attitudeInformationRates(y, tau, inertia, gain, k2);
-  for (int i = 0; i < kNz; ++i) y[i] = z[i] + (0.5 * h) * k2[i];
-  attitudeInformationRates(y, tau, inertia, gain, k3);
-  for (int i = 0; i < kNz; ++i) y[i] = z[i] + h * k3[i];
-  attitudeInformationRates(y, tau, inertia, gain, k4);
-  for (int i = 0; i < kNz; ++i) out[i] = z[i] + (h / 6.0) * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+  model::rk4Step<kNz>(z, h, [&](int, const T* y, T* k) { attitudeInformationRates(y, tau, inertia, gain, k); }, out);
 }
 
 }  // namespace local_planner

@@ -10,6 +10,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "rattle/model/enum_names.h"
 #include "rattle/model/types.h"
 
 namespace rattle {
@@ -49,14 +50,24 @@ class ConfigNode {
   double getNonNegativeOr(const std::string& key, double fallback) const;
   int getInt(const std::string& key) const;
   int getIntOr(const std::string& key, int fallback) const;
+  /// An integer in [lo, hi].
+  int getIntInRange(const std::string& key, int lo, int hi) const;
   bool getBool(const std::string& key) const;
   bool getBoolOr(const std::string& key, bool fallback) const;
   std::string getString(const std::string& key) const;
   std::string getStringOr(const std::string& key, const std::string& fallback) const;
-  /// One of `allowed`.
-  std::string getEnum(const std::string& key, const std::vector<std::string>& allowed) const;
-  std::string getEnumOr(const std::string& key, const std::vector<std::string>& allowed,
-                        const std::string& fallback) const;
+  /// The value whose name in `names` is the field's string (an error lists the names).
+  template <typename E>
+  E getEnum(const std::string& key, const EnumNames<E>& names) const {
+    const std::string v = getString(key);
+    const E* e = names.find(v);
+    if (e == nullptr) fail(key, "one of [" + names.list() + "]", "'" + v + "'");
+    return *e;
+  }
+  template <typename E>
+  E getEnumOr(const std::string& key, const EnumNames<E>& names, E fallback) const {
+    return has(key) ? getEnum(key, names) : fallback;
+  }
   /// A list of exactly n finite numbers.
   Eigen::VectorXd getVector(const std::string& key, int n) const;
   Eigen::VectorXd getVectorOr(const std::string& key, int n, const Eigen::VectorXd& fallback) const;
@@ -65,6 +76,9 @@ class ConfigNode {
   /// A list of n positive numbers.
   Eigen::VectorXd getPositiveVector(const std::string& key, int n) const;
   Eigen::VectorXd getPositiveVectorOr(const std::string& key, int n, const Eigen::VectorXd& fallback) const;
+  /// A list of n non-negative numbers.
+  Eigen::VectorXd getNonNegativeVector(const std::string& key, int n) const;
+  Eigen::VectorXd getNonNegativeVectorOr(const std::string& key, int n, const Eigen::VectorXd& fallback) const;
   /// A quaternion written [x, y, z, w] (ROS order), normalised; rejects a zero-norm value.
   Eigen::Quaterniond getQuatXyzw(const std::string& key) const;
   Eigen::Quaterniond getQuatXyzwOr(const std::string& key, const Eigen::Quaterniond& fallback) const;

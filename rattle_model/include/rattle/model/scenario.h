@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "rattle/model/enum_names.h"
 #include "rattle/model/rigid_body.h"
 #include "rattle/model/world.h"
 
@@ -43,6 +44,7 @@ struct GoalRegion {
 /// Process noise applied by the simulator as a random body wrench.
 struct ProcessNoise {
   enum class Model { kNone, kGaussian, kBounded };
+  static const EnumNames<Model>& modelNames();  ///< none, gaussian, bounded
   Model model{Model::kGaussian};
   Vec3 force_sigma{Vec3::Constant(1e-4)};   ///< N (Gaussian std, or half-width for bounded)
   Vec3 torque_sigma{Vec3::Constant(1e-5)};  ///< N m
@@ -65,6 +67,7 @@ struct EstimatorPrior {
 
 struct InformationWeighting {
   enum class Mode { kNone, kCovariance, kFixed };
+  static const EnumNames<Mode>& modeNames();  ///< none, covariance, fixed (the scenario's and rattle_mission's --weighting)
   Mode mode{Mode::kCovariance};
   Theta fixed_gamma{(Theta() << 50.0, 20.0, 20.0, 20.0).finished()};
 };

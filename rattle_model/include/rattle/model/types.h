@@ -11,6 +11,8 @@
 ///   ROS messages and YAML files use x, y, z, w order (field names say so: `orientation_xyzw`).
 /// - Input u (6): [F_body(3), tau_body(3)], the wrench applied at CM0 in body axes.
 /// - Parameters theta (4): [m, Ixx, Iyy, Izz] (principal axes known).
+#include <cmath>
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -48,6 +50,18 @@ inline Mat3 skew(const Vec3& a) {
   s << 0.0, -a.z(), a.y(), a.z(), 0.0, -a.x(), -a.y(), a.x(), 0.0;
   return s;
 }
+
+/// How far from 1 the norm of a quaternion that arrives from outside (a message, a request, a
+/// config file) may be: within it the quaternion is a rotation, normalised on use; beyond it the
+/// input is rejected. Single-precision writers and text round-trips stay far inside it.
+constexpr double kUnitQuaternionTolerance = 1e-3;
+/// True when q (any order of components) is finite with | |q| - 1 | <= kUnitQuaternionTolerance.
+template <typename Derived>
+inline bool isUnitQuaternion(const Eigen::MatrixBase<Derived>& q) {
+  const double n = q.norm();
+  return std::isfinite(n) && std::abs(n - 1.0) <= kUnitQuaternionTolerance;
+}
+inline bool isUnitQuaternion(const Eigen::Quaterniond& q) { return isUnitQuaternion(q.coeffs()); }
 
 /// Quaternion (w-first 4-vector view of the state) to Eigen quaternion.
 inline Eigen::Quaterniond quatFromState(const State& x) {

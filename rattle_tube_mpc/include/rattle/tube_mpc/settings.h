@@ -5,6 +5,7 @@
 /// file and the field.
 #include <string>
 
+#include "rattle/model/enum_names.h"
 #include "rattle/model/types.h"
 
 namespace rattle {
@@ -16,6 +17,7 @@ enum class WorldForceLimit {
   kInscribed,  ///< min(f_max) / sqrt(3): no body-axis limit is exceeded for any attitude
   kBodyBox,    ///< f_max itself: exact only when body and world axes coincide up to permutation
 };
+const model::EnumNames<WorldForceLimit>& worldForceLimitNames();  ///< inscribed, body_box
 
 struct TubeMpcSettings {
   // controller

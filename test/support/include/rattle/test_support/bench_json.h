@@ -12,7 +12,7 @@
 #include <vector>
 
 namespace rattle {
-namespace model {
+namespace test_support {
 
 /// Linear-interpolated percentile p in [0, 100] of the values (copied, then sorted).
 inline double percentile(std::vector<double> v, double p) {
@@ -54,5 +54,5 @@ inline bool writeBenchJson(const BenchEntries& entries, const std::string& name)
   return true;
 }
 
-}  // namespace model
+}  // namespace test_support
 }  // namespace rattle

@@ -9,9 +9,9 @@
 #include <vector>
 
 #include "rattle/global_planner/replan_manager.h"
-#include "rattle/model/bench_json.h"
+#include "rattle/test_support/bench_json.h"
 #include "rattle/model/scenario.h"
-#include "test_support.h"
+#include "../test/test_support.h"
 
 using namespace rattle;
 using namespace rattle::global_planner;
@@ -45,7 +45,7 @@ Problem loadProblem(const std::string& file, bool with_insertions) {
 int main(int argc, char** argv) {
   const int runs = argc > 1 ? std::atoi(argv[1]) : 100;
   const GlobalPlannerSettings settings = testing::defaultSettings();  // primitives derived from the robot file
-  model::BenchEntries entries;
+  rattle::test_support::BenchEntries entries;
   const std::vector<Problem> problems{loadProblem("config/scenarios/iss_two_walls.yaml", false),
                                       loadProblem("config/scenarios/iss_astronaut_replan.yaml", true)};
 
@@ -71,11 +71,11 @@ int main(int argc, char** argv) {
       auto& e = entries["global_planner/" + prob.name + "/" + toString(algo)];
       e["runs"] = runs;
       e["success_rate"] = static_cast<double>(ok) / runs;
-      e["median_ms"] = model::percentile(ms, 50);
-      e["p95_ms"] = model::percentile(ms, 95);
-      e["median_duration_s"] = model::percentile(dur, 50);
-      e["median_fuel_Ns"] = model::percentile(fuel, 50);
-      if (algo == Algorithm::kRattle) e["median_tree_nodes"] = model::percentile(nodes, 50);
+      e["median_ms"] = rattle::test_support::percentile(ms, 50);
+      e["p95_ms"] = rattle::test_support::percentile(ms, 95);
+      e["median_duration_s"] = rattle::test_support::percentile(dur, 50);
+      e["median_fuel_Ns"] = rattle::test_support::percentile(fuel, 50);
+      if (algo == Algorithm::kRattle) e["median_tree_nodes"] = rattle::test_support::percentile(nodes, 50);
       std::printf("%-28s %-13s success %5.2f  median %8.2f ms  p95 %8.2f ms  duration %6.1f s  fuel %5.2f N s\n",
                   prob.name.c_str(), toString(algo), e["success_rate"], e["median_ms"], e["p95_ms"],
                   e["median_duration_s"], e["median_fuel_Ns"]);
@@ -103,10 +103,10 @@ int main(int argc, char** argv) {
     auto& e = entries["global_planner/" + prob.name + "/rattle_improve_0.2s"];
     e["runs"] = runs;
     e["success_rate"] = static_cast<double>(ok) / runs;
-    e["median_ms"] = model::percentile(ms, 50);
-    e["p95_ms"] = model::percentile(ms, 95);
-    e["median_duration_s"] = model::percentile(dur, 50);
-    e["median_fuel_Ns"] = model::percentile(fuel, 50);
+    e["median_ms"] = rattle::test_support::percentile(ms, 50);
+    e["p95_ms"] = rattle::test_support::percentile(ms, 95);
+    e["median_duration_s"] = rattle::test_support::percentile(dur, 50);
+    e["median_fuel_Ns"] = rattle::test_support::percentile(fuel, 50);
     std::printf("%-28s %-13s success %5.2f  median %8.2f ms  duration %6.1f s  fuel %5.2f N s\n", prob.name.c_str(),
                 "improve_0.2s", e["success_rate"], e["median_ms"], e["median_duration_s"], e["median_fuel_Ns"]);
   }
@@ -143,13 +143,13 @@ int main(int argc, char** argv) {
     auto& e = entries["global_planner/replan_latency"];
     e["runs"] = runs;
     e["replan_success_rate"] = static_cast<double>(replans) / runs;
-    e["median_ms"] = model::percentile(ms, 50);
-    e["p95_ms"] = model::percentile(ms, 95);
+    e["median_ms"] = rattle::test_support::percentile(ms, 50);
+    e["p95_ms"] = rattle::test_support::percentile(ms, 95);
     std::printf("replan latency: %d/%d replans, median %.2f ms, p95 %.2f ms\n", replans, runs, e["median_ms"],
                 e["p95_ms"]);
   }
 
-  if (!model::writeBenchJson(entries, "global_planner")) {
+  if (!rattle::test_support::writeBenchJson(entries, "global_planner")) {
     std::fprintf(stderr, "cannot write results/bench/global_planner.json (run from the repository root)\n");
     return 1;
   }
