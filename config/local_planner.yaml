@@ -11,7 +11,7 @@ weights:               # diagonal Q on the error against the global plan, R on t
   force: [1.0, 1.0, 1.0]            # 1/N^2
   torque: [1.0, 1.0, 1.0]           # 1/(N m)^2
   terminal_scale: 10.0              # Q_N = terminal_scale Q
-limits:                      # force and torque boxes: the robot file's planning limits (docs/limits.md)
+limits:                      # force and torque boxes, angular rate: the robot file's limits (docs/limits.md)
   world_force_constraint: world_box  # world_box: |R(q_k) F_k| <= the tube's executable world limit per axis
                                      # | ball: |F_k| <= its smallest axis | none: body box only
   world_force_fraction: 1.0          # share of the tube's executable world box the plan may use (docs/limits.md:
@@ -19,8 +19,8 @@ limits:                      # force and torque boxes: the robot file's planning
   torque_fraction: 0.9               # torque box = this * robot planning_torque_max: the attitude control
                                      # applies the planned torque as feed-forward and adds its feedback, so
                                      # 10 % per axis is left for the feedback (docs/limits.md)
-  velocity_max_world: [0.1, 0.1, 0.1]      # m/s at the nodes
-  omega_max_body: [0.1745, 0.1745, 0.1745] # rad/s at the nodes (nominal flight limit)
+  velocity_max_world: [0.1, 0.1, 0.1]      # m/s at the nodes (at most the robot's max_speed); the angular
+                                           # rate at the nodes is the robot's max_angular_rate
 obstacles:
   inter_sample_margin: true   # add 0.5 dt (|v_max| + 0.5 dt |F_max| / m): clearance holds between nodes too
   margin: 0.0                 # m, extra clearance beyond the robot radius

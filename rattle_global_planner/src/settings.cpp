@@ -1,11 +1,13 @@
 #include "rattle/global_planner/settings.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
 
 #include "rattle/model/config.h"
+#include "rattle/model/limits.h"
 
 namespace rattle {
 namespace global_planner {
@@ -106,6 +108,12 @@ GlobalPlannerSettings GlobalPlannerSettings::load(const std::string& file) {
   s.publish_tree = viz.getBool("publish_tree");
   s.max_tree_marker_edges = viz.getIntInRange("max_tree_edges", 0, std::numeric_limits<int>::max());
   return s;
+}
+
+void GlobalPlannerSettings::applyScenario(const model::Scenario& scenario) {
+  default_mass_kg = std::min(mass_max_kg, std::max(mass_min_kg, scenario.prior.theta0(0)));
+  setPrimitiveForce(model::primitiveForceMagnitude(model::inscribedWorldForceBox(scenario.robot.planning_force_max),
+                                                   default_mass_kg, 0.0, 0.0, primitive_force_fraction));
 }
 
 std::string GlobalPlannerSettings::describe() const {

@@ -29,6 +29,7 @@ const model::EnumNames<FisherVariant>& fisherVariantNames() {
 void LocalPlannerSettings::applyRobot(const model::RobotDescription& robot) {
   force_max_body = robot.planning_force_max;
   torque_max_body = torque_fraction * robot.planning_torque_max;
+  omega_max_body = Vec3::Constant(robot.max_angular_rate);
 }
 
 Vec3 LocalPlannerSettings::defaultForceMaxWorld() const { return model::inscribedWorldForceBox(force_max_body); }
@@ -51,10 +52,11 @@ LocalPlannerSettings LocalPlannerSettings::load(const std::string& file, const m
   s.terminal_scale = w.getNonNegative("terminal_scale");
 
   const ConfigNode l = root["limits"];
-  for (const char* removed : {"force_max_body", "torque_max_body"}) {
+  for (const char* removed : {"force_max_body", "torque_max_body", "omega_max_body"}) {
     if (l.has(removed)) {
-      l.fail(removed, "no such field: force and torque limits come from the robot file (limits.planning_force_max, "
-                      "planning_torque_max); this file keeps only limits.torque_fraction and world_force_constraint");
+      l.fail(removed, "no such field: force, torque and angular-rate limits come from the robot file "
+                      "(limits.planning_force_max, planning_torque_max, max_angular_rate); this file keeps only "
+                      "limits.torque_fraction, world_force_fraction, world_force_constraint and velocity_max_world");
     }
   }
   s.world_force_fraction = l.getPositive("world_force_fraction");
@@ -65,7 +67,10 @@ LocalPlannerSettings LocalPlannerSettings::load(const std::string& file, const m
   if (s.torque_fraction > 1.0) l.fail("torque_fraction", "a number in (0, 1]", std::to_string(s.torque_fraction));
   s.world_force_constraint = l.getEnum("world_force_constraint", worldForceConstraintNames());
   s.velocity_max_world = l.getPositiveVector("velocity_max_world", 3);
-  s.omega_max_body = l.getPositiveVector("omega_max_body", 3);
+  if (s.velocity_max_world.maxCoeff() > robot.max_speed) {
+    l.fail("velocity_max_world", "per-axis speeds at most the robot's limits.max_speed (" +
+                                     std::to_string(robot.max_speed) + " m/s)");
+  }
 
   const ConfigNode o = root["obstacles"];
   s.inter_sample_margin = o.getBool("inter_sample_margin");
@@ -101,6 +106,7 @@ LocalPlannerSettings LocalPlannerSettings::load(const std::string& file, const m
 }
 
 void LocalPlannerSettings::applyScenario(const model::Scenario& scenario) {
+  applyRobot(scenario.robot);
   weighting.mode = scenario.information.mode;
   weighting.fixed_gamma = scenario.information.fixed_gamma;
 }

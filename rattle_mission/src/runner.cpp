@@ -105,7 +105,7 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
 
   // ---- the cores, configured as the nodes configure them
   sim::SimSettings simset;
-  simset.sensor_rate_hz = sc.sensor_noise.rate_hz;
+  simset.applyScenario(sc);
   sim::Simulator sim(sc, simset);
 
   estimator::EstimatorSettings es = estimator::EstimatorSettings::load(cfg + "/estimator.yaml");
@@ -114,10 +114,7 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
 
   global_planner::GlobalPlannerSettings gs = global_planner::GlobalPlannerSettings::load(cfg + "/global_planner.yaml");
   gs.seed = opt.seed;
-  gs.default_mass_kg = std::min(gs.mass_max_kg, std::max(gs.mass_min_kg, sc.prior.theta0(0)));
-  // Primitives until the tube reports its executable limit: the fraction of its untightened box.
-  gs.setPrimitiveForce(model::primitiveForceMagnitude(model::inscribedWorldForceBox(sc.robot.planning_force_max),
-                                                      gs.default_mass_kg, 0.0, 0.0, gs.primitive_force_fraction));
+  gs.applyScenario(sc);
   global_planner::ReplanManager gpm(gs, sc.world);
 
   local_planner::LocalPlannerSettings ls =
@@ -126,13 +123,14 @@ RunSummary runMission(const RunnerOptions& opt, const std::function<void(const s
   if (opt.deterministic_budget) ls.wall_time_budget_s = 1e6;
   local_planner::LocalPlanner lp(ls, es.measurementModel());
 
-  const tube_mpc::TubeMpcSettings ts = tube_mpc::TubeMpcSettings::load(cfg + "/tube_mpc.yaml");
-  tube_mpc::TubeMpc mpc(ts, tube_mpc::worldForceLimit(ts, sc.robot.planning_force_max));
+  tube_mpc::TubeMpcSettings ts = tube_mpc::TubeMpcSettings::load(cfg + "/tube_mpc.yaml");
+  ts.applyScenario(sc);
+  tube_mpc::TubeMpc mpc(ts, ts.worldForceLimitForRobot());
   mpc.applyEstimate(0.0, sc.prior.theta0(0), sc.prior.variance0(0));
   const tube_mpc::AttitudeControlGains attitude_gains = tube_mpc::attitudeGains(ts);
   WrenchLimits limits;
-  limits.force_max_body = sc.robot.planning_force_max;
-  limits.torque_max_body = sc.robot.planning_torque_max;
+  limits.force_max_body = ts.force_max_body_N;
+  limits.torque_max_body = ts.torque_max_body_Nm;
 
   RunSummary out;
   out.scenario = sc.name;

@@ -147,17 +147,7 @@ Scenario Scenario::load(const std::string& file) {
   return s;
 }
 
-const char* toString(InformationWeighting::Mode m) {
-  switch (m) {
-    case InformationWeighting::Mode::kNone:
-      return "none";
-    case InformationWeighting::Mode::kCovariance:
-      return "covariance";
-    case InformationWeighting::Mode::kFixed:
-      return "fixed";
-  }
-  return "?";
-}
+const char* toString(InformationWeighting::Mode m) { return InformationWeighting::modeNames().name(m); }
 
 }  // namespace model
 }  // namespace rattle

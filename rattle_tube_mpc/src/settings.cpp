@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 
 #include "rattle/model/config.h"
 #include "rattle/model/limits.h"
@@ -81,6 +82,18 @@ TubeMpcSettings TubeMpcSettings::load(const std::string& file) {
   return s;
 }
 
+void TubeMpcSettings::applyScenario(const model::Scenario& scenario) {
+  force_max_body_N = scenario.robot.planning_force_max;
+  torque_max_body_Nm = scenario.robot.planning_torque_max;
+  if (torque_norm_max_Nm < torque_max_body_Nm.norm()) {
+    throw std::invalid_argument("tube MPC settings: attitude_control.torque_norm_max " + std::to_string(torque_norm_max_Nm) +
+                                " N m is below |planning_torque_max| = " + std::to_string(torque_max_body_Nm.norm()) +
+                                " N m of the robot file: it would cut torques the local planner may plan");
+  }
+}
+
+model::Vec3 TubeMpcSettings::worldForceLimitForRobot() const { return worldForceLimit(*this, force_max_body_N); }
+
 std::string TubeMpcSettings::summary() const {
   std::ostringstream os;
   os << "dt " << dt_s << " s, N " << horizon_steps << ", wrench " << wrench_rate_hz << " Hz, Q [" << q_position << ", "
@@ -88,7 +101,7 @@ std::string TubeMpcSettings::summary() const {
      << ", " << lqr_q_velocity << " | " << lqr_r_force << "], W at m +- " << sigma_multiplier << " sigma + floor "
      << force_floor_N.transpose() << " N, epsilon " << mrpi_epsilon << ", attitude wn " << attitude_natural_frequency_radps
      << " rad/s zeta " << attitude_damping_ratio << " cap " << torque_norm_max_Nm << " N m, force limit "
-     << (world_force_limit == WorldForceLimit::kInscribed ? "inscribed" : "body_box");
+     << worldForceLimitNames().name(world_force_limit);
   return os.str();
 }
 

@@ -19,7 +19,6 @@ limits:
                                      # 0.9 measured: no safer, astronaut seed 18 touched by 4.3 mm)
   torque_fraction: 1.0
   velocity_max_world: [0.1, 0.1, 0.1]      # m/s at the nodes
-  omega_max_body: [0.1745, 0.1745, 0.1745] # rad/s at the nodes (nominal flight limit)
 obstacles:
   inter_sample_margin: true   # add 0.5 dt (|v_max| + 0.5 dt |F_max| / m): clearance holds between nodes too
   margin: 0.0                 # m, extra clearance beyond the robot radius

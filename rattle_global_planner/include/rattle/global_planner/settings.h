@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "rattle/model/enum_names.h"
+#include "rattle/model/scenario.h"
 #include "rattle/model/types.h"
 
 namespace rattle {
@@ -85,6 +86,11 @@ struct GlobalPlannerSettings {
   /// Sets primitive_forces_world = axisPrimitives(force_N); throws std::invalid_argument unless
   /// force_N is positive and finite.
   void setPrimitiveForce(double force_N);
+  /// The robot's and the mission's facts: the default mass is the scenario's prior mass (clamped
+  /// to [mass_min_kg, mass_max_kg]) and the primitives, until the tube reports its executable limit,
+  /// use primitive_force_fraction of the tube's untightened world box for the robot's planning
+  /// force (model::primitiveForceMagnitude, docs/limits.md).
+  void applyScenario(const model::Scenario& scenario);
   /// One line per field, for the log at start-up.
   std::string describe() const;
 };

@@ -65,8 +65,8 @@ struct LocalPlannerSettings {
   /// tube's nominal MPC steer back onto the plan (the tube's guarantee is about its nominal).
   double world_force_fraction{1.0};
   WorldForceConstraint world_force_constraint{WorldForceConstraint::kWorldBox};
-  Vec3 velocity_max_world{Vec3::Constant(0.1)}; ///< m/s at the nodes
-  Vec3 omega_max_body{Vec3::Constant(0.1745)};  ///< rad/s at the nodes
+  Vec3 velocity_max_world{Vec3::Constant(0.1)}; ///< m/s at the nodes (at most the robot's max_speed)
+  Vec3 omega_max_body{Vec3::Constant(model::RobotDescription().max_angular_rate)};  ///< rad/s at the nodes: the robot's max_angular_rate
 
   // Obstacles
   bool inter_sample_margin{true};  ///< add the distance the robot can travel in dt/2 (see README)
@@ -90,14 +90,14 @@ struct LocalPlannerSettings {
   /// Loads and validates `file`, then applyRobot(robot); throws model::ConfigError naming the file
   /// and the field (a removed field such as limits.force_max_body is reported as such).
   static LocalPlannerSettings load(const std::string& file, const model::RobotDescription& robot);
-  /// Takes the force and torque boxes from the robot description (the one source of limits).
+  /// Takes the force, torque and angular-rate limits from the robot description (the one source of limits).
   void applyRobot(const model::RobotDescription& robot);
   /// World force box the plan keeps when the request carries none (no tube status yet): the tube's
   /// untightened box for the body box, model::inscribedWorldForceBox(force_max_body).
   Vec3 defaultForceMaxWorld() const;
-  /// Takes the mission's information weighting (mode, fixed Gamma) from the scenario's
-  /// information_weighting block: the weighting is a property of the mission, so it is written there
-  /// only. Until called, the mode is covariance (CovarWeight).
+  /// The robot's and the mission's facts: applyRobot(scenario.robot), then the information
+  /// weighting (mode, fixed Gamma) from the scenario's information_weighting block (a property of
+  /// the mission, so it is written there only). Until called, the mode is covariance (CovarWeight).
   void applyScenario(const model::Scenario& scenario);
   /// One-paragraph human-readable summary.
   std::string summary() const;

@@ -56,6 +56,8 @@ struct SimSettings {
   double integrator_accuracy{1e-9};
   bool process_noise{true};        ///< apply the scenario's process-noise wrench
   bool sensor_noise{true};         ///< add the scenario's sensor noise to measure()
+  /// The scenario's facts: the sensor rate (sensor_noise.rate_hz).
+  void applyScenario(const model::Scenario& scenario) { sensor_rate_hz = scenario.sensor_noise.rate_hz; }
 };
 
 class Simulator {

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "rattle/model/enum_names.h"
+#include "rattle/model/scenario.h"
 #include "rattle/model/types.h"
 
 namespace rattle {
@@ -65,8 +66,17 @@ struct TubeMpcSettings {
   double odom_timeout_s{0.5};          ///< odometry older than this is stale
   bool plan_fallback_to_global{true};  ///< track the global plan when there is no local plan
 
+  // the robot's limits (applyScenario)
+  model::Vec3 force_max_body_N{model::Vec3::Constant(0.15)};     ///< planning_force_max of the robot file
+  model::Vec3 torque_max_body_Nm{model::Vec3::Constant(0.015)};  ///< planning_torque_max of the robot file
+
   /// Loads and validates `file`; throws model::ConfigError naming the file and field.
   static TubeMpcSettings load(const std::string& file);
+  /// The robot's facts: its planning force and torque limits. Throws std::invalid_argument when
+  /// torque_norm_max would cut a torque the planner may plan (below |planning_torque_max|).
+  void applyScenario(const model::Scenario& scenario);
+  /// worldForceLimit(*this, force_max_body_N).
+  model::Vec3 worldForceLimitForRobot() const;
   /// One-line summary for logs.
   std::string summary() const;
 };
