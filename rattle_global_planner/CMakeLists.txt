@@ -19,6 +19,7 @@ rattle_add_gtest(rattle_global_planner_test
   SOURCES test/test_collision.cpp test/test_planner.cpp test/test_replan_manager.cpp
   DEPS rattle_global_planner)
 
+# The node calls the flight loop's glue (rattle_mission, defined after the components).
 rattle_add_node(rattle_global_planner_node
   SOURCES node/global_planner_node.cpp
-  DEPS rattle_global_planner)
+  DEPS rattle_global_planner rattle_mission)

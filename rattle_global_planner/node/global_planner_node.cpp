@@ -16,6 +16,7 @@
 #include <rattle/TubeStatus.h>
 
 #include "rattle/global_planner/replan_manager.h"
+#include "rattle/mission/glue.h"
 #include "rattle/model/limits.h"
 #include "rattle/model/scenario.h"
 #include "rattle/msgs/conversions.h"
@@ -179,17 +180,9 @@ class GlobalPlannerNode {
 
   void publishPlan(double start_s) {
     const Plan& p = manager_->plan();
-    model::Trajectory rows;  // the attitude held over the whole translational plan
-    for (const PlanRow& r : p.rows) {
-      model::TrajectoryPoint pt;
-      pt.t_s = start_s + r.t_s;
-      pt.r_world = r.r_world;
-      pt.v_world = r.v_world;
-      pt.q_world_body = attitude_;
-      pt.force_world = r.F_world;
-      rows.add(pt);  // a row at the time of the previous one (a segment join) is dropped
-    }
-    const rattle::Trajectory t = msgs::toMsg(rows, start_s, world_frame_, "global", manager_->planId());
+    // The attitude held over the whole translational plan (the glue's conversion, as the runner's).
+    const rattle::Trajectory t =
+        msgs::toMsg(mission::fromGlobalPlan(p, start_s, attitude_), start_s, world_frame_, "global", manager_->planId());
     plan_pub_.publish(t);
   }
 

@@ -209,9 +209,7 @@ class LocalPlannerNode {
     if (!msgs::fromMsg(m, Eigen::Quaterniond::Identity(), &g->trajectory, &why, &g->has_attitude)) {
       return reject("global plan", why);
     }
-    for (const auto& p : g->trajectory.points) {
-      g->ref.add(p.t_s, model::makeState(p.r_world, p.v_world, p.q_world_body, p.omega_body));
-    }
+    g->ref = mission::toReference(g->trajectory);
     g->msg = m;
     {
       std::lock_guard<std::mutex> lk(mu_);

@@ -94,6 +94,33 @@ TEST(Glue, FallbackStartsAtTheGlobalPointNearestTheRobot) {
   EXPECT_TRUE(mission::fallbackSegment(model::Trajectory(), r_on_plan, 0.0, 10, 0.1).empty());
 }
 
+TEST(Glue, FallbackCarriesTheGlobalInputsAndHoldsAtTheEnd) {
+  const model::Trajectory tr = mission::fromGlobalPlan(twoPrimitives(), 0.0, kYaw90);
+  // From the point at t = 1.5 s on the plan (found on a 0.1 s grid): rows 0-3 lie in the first
+  // primitive, rows 7-10 in the second whichever grid time is nearest.
+  const model::Trajectory fb =
+      mission::fallbackSegment(tr, model::sampleTrajectory(tr, 1.5).r_world, 20.0, 10, 0.1);
+  ASSERT_EQ(fb.size(), 11u);
+  for (size_t k = 0; k < fb.size(); ++k) {
+    EXPECT_NEAR(fb.points[k].t_s, 20.0 + 0.1 * k, 1e-12);
+    if (k <= 3) EXPECT_LT((fb.points[k].force_world - Vec3(0.05, 0, 0)).norm(), 1e-12) << "row " << k;
+    if (k >= 7) EXPECT_LT((fb.points[k].force_world - Vec3(0, -0.05, 0)).norm(), 1e-12) << "row " << k;
+    EXPECT_EQ(fb.points[k].torque_body, Vec3::Zero());
+    EXPECT_LT(fb.points[k].q_world_body.angularDistance(kYaw90), 1e-12);
+  }
+  // A robot beyond the end of the plan: the segment holds the last pose at rest, no input.
+  const model::TrajectoryPoint end = tr.points.back();
+  const model::Trajectory past = mission::fallbackSegment(tr, end.r_world + Vec3(0.5, 0, 0), 30.0, 10, 0.1);
+  ASSERT_EQ(past.size(), 11u);
+  EXPECT_LT((past.points.front().r_world - end.r_world).norm(), 1e-6);
+  for (size_t k = 1; k < past.size(); ++k) {  // row 0 may sit on the grid time just before the end
+    const model::TrajectoryPoint& p = past.points[k];
+    EXPECT_LT((p.r_world - end.r_world).norm(), 1e-12);
+    EXPECT_EQ(p.v_world, Vec3::Zero());
+    EXPECT_EQ(p.force_world, Vec3::Zero());
+  }
+}
+
 TEST(Glue, ReferenceChoiceLocalThenGlobalThenHold) {
   mission::ReferenceSelector sel;
   sel.setHold(Vec3(1, 1, 1), kYaw90);
