@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -18,27 +19,30 @@ using namespace rattle::global_planner;
 
 namespace {
 
-using testing::sourcePath;
+using testing::Problem;
 
-struct Problem {
-  std::string name;
-  model::World world;
-  PlanRequest request;
-};
-
-Problem loadProblem(const std::string& file, bool with_insertions) {
-  const model::Scenario sc = model::Scenario::load(sourcePath(file));
-  Problem p;
-  p.name = sc.name;
-  p.world = sc.world;
-  if (with_insertions) {
-    for (const auto& ins : sc.insertions) p.world.obstacles.push_back(ins.obstacle);
+/// Success rate and the medians of one set of runs (kept: exact plans).
+struct RunStats {
+  std::vector<double> ms, dur, fuel, nodes;
+  int ok{0};
+  void add(const PlanResult& r) {
+    ms.push_back(r.solve_time_s * 1e3);
+    if (!r.exact()) return;
+    ++ok;
+    dur.push_back(r.plan.duration());
+    fuel.push_back(r.plan.fuel());
+    nodes.push_back(static_cast<double>(r.tree_nodes));
   }
-  p.request.start_world << sc.start.position_world, Vec3::Zero();
-  p.request.goal_position_world = sc.goal.pose.position_world;
-  p.request.mass_kg = sc.robot.params.mass;
-  return p;
-}
+  std::map<std::string, double> entry(int runs) const {
+    using rattle::test_support::percentile;
+    return {{"runs", static_cast<double>(runs)},
+            {"success_rate", static_cast<double>(ok) / runs},
+            {"median_ms", percentile(ms, 50)},
+            {"p95_ms", percentile(ms, 95)},
+            {"median_duration_s", percentile(dur, 50)},
+            {"median_fuel_Ns", percentile(fuel, 50)}};
+  }
+};
 
 }  // namespace
 
@@ -46,36 +50,23 @@ int main(int argc, char** argv) {
   const int runs = argc > 1 ? std::atoi(argv[1]) : 100;
   const GlobalPlannerSettings settings = testing::defaultSettings();  // primitives derived from the robot file
   rattle::test_support::BenchEntries entries;
-  const std::vector<Problem> problems{loadProblem("config/scenarios/iss_two_walls.yaml", false),
-                                      loadProblem("config/scenarios/iss_astronaut_replan.yaml", true)};
+  const std::vector<Problem> problems{testing::scenarioProblem("config/scenarios/iss_two_walls.yaml", false),
+                                      testing::scenarioProblem("config/scenarios/iss_astronaut_replan.yaml", true)};
 
   for (const auto& prob : problems) {
     GlobalPlanner planner(settings);
     planner.setWorld(prob.world);
     for (Algorithm algo : allAlgorithms()) {
-      std::vector<double> ms, dur, fuel, nodes;
-      int ok = 0;
+      RunStats stats;
       for (int k = 0; k < runs; ++k) {
         PlanRequest req = prob.request;
         req.algorithm = algo;
         req.seed = static_cast<unsigned>(1000 + k);
-        const PlanResult r = planner.plan(req);
-        ms.push_back(r.solve_time_s * 1e3);
-        if (r.exact()) {
-          ++ok;
-          dur.push_back(r.plan.duration());
-          fuel.push_back(r.plan.fuel());
-          nodes.push_back(static_cast<double>(r.tree_nodes));
-        }
+        stats.add(planner.plan(req));
       }
       auto& e = entries["global_planner/" + prob.name + "/" + toString(algo)];
-      e["runs"] = runs;
-      e["success_rate"] = static_cast<double>(ok) / runs;
-      e["median_ms"] = rattle::test_support::percentile(ms, 50);
-      e["p95_ms"] = rattle::test_support::percentile(ms, 95);
-      e["median_duration_s"] = rattle::test_support::percentile(dur, 50);
-      e["median_fuel_Ns"] = rattle::test_support::percentile(fuel, 50);
-      if (algo == Algorithm::kRattle) e["median_tree_nodes"] = rattle::test_support::percentile(nodes, 50);
+      e = stats.entry(runs);
+      if (algo == Algorithm::kRattle) e["median_tree_nodes"] = rattle::test_support::percentile(stats.nodes, 50);
       std::printf("%-28s %-13s success %5.2f  median %8.2f ms  p95 %8.2f ms  duration %6.1f s  fuel %5.2f N s\n",
                   prob.name.c_str(), toString(algo), e["success_rate"], e["median_ms"], e["p95_ms"],
                   e["median_duration_s"], e["median_fuel_Ns"]);
@@ -87,26 +78,14 @@ int main(int argc, char** argv) {
     imp.improve_time_s = 0.2;
     GlobalPlanner improver(imp);
     improver.setWorld(prob.world);
-    std::vector<double> ms, dur, fuel;
-    int ok = 0;
+    RunStats stats;
     for (int k = 0; k < runs; ++k) {
       PlanRequest req = prob.request;
       req.seed = static_cast<unsigned>(1000 + k);
-      const PlanResult r = improver.plan(req);
-      ms.push_back(r.solve_time_s * 1e3);
-      if (r.exact()) {
-        ++ok;
-        dur.push_back(r.plan.duration());
-        fuel.push_back(r.plan.fuel());
-      }
+      stats.add(improver.plan(req));
     }
     auto& e = entries["global_planner/" + prob.name + "/rattle_improve_0.2s"];
-    e["runs"] = runs;
-    e["success_rate"] = static_cast<double>(ok) / runs;
-    e["median_ms"] = rattle::test_support::percentile(ms, 50);
-    e["p95_ms"] = rattle::test_support::percentile(ms, 95);
-    e["median_duration_s"] = rattle::test_support::percentile(dur, 50);
-    e["median_fuel_Ns"] = rattle::test_support::percentile(fuel, 50);
+    e = stats.entry(runs);
     std::printf("%-28s %-13s success %5.2f  median %8.2f ms  duration %6.1f s  fuel %5.2f N s\n", prob.name.c_str(),
                 "improve_0.2s", e["success_rate"], e["median_ms"], e["median_duration_s"], e["median_fuel_Ns"]);
   }

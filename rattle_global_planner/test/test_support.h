@@ -26,6 +26,7 @@ inline GlobalPlannerSettings defaultSettings() {
 }
 
 struct Problem {
+  std::string name;  ///< the scenario's
   model::World world;
   PlanRequest request;
   double goal_velocity_tolerance{0.0};
@@ -35,6 +36,7 @@ struct Problem {
 inline Problem scenarioProblem(const std::string& rel_file, bool with_insertions) {
   const model::Scenario sc = model::Scenario::load(sourcePath(rel_file));
   Problem p;
+  p.name = sc.name;
   p.world = sc.world;
   if (with_insertions) {
     for (const auto& i : sc.insertions) p.world.obstacles.push_back(i.obstacle);
