@@ -16,11 +16,13 @@
 #include <rattle/TubeStatus.h>
 
 #include "rattle/global_planner/replan_manager.h"
+#include "rattle/mission/glue.h"
 #include "rattle/model/limits.h"
 #include "rattle/model/scenario.h"
 #include "rattle/msgs/conversions.h"
 #include "rattle/msgs/names.h"
 #include "rattle/msgs/node_support.h"
+#include "rattle/msgs/trajectory_msg.h"
 
 namespace rattle {
 namespace global_planner {
@@ -178,25 +180,9 @@ class GlobalPlannerNode {
 
   void publishPlan(double start_s) {
     const Plan& p = manager_->plan();
-    rattle::Trajectory t;
-    t.header.stamp = ros::Time(start_s);
-    t.header.frame_id = world_frame_;
-    t.source = "global";
-    t.plan_id = manager_->planId();
-    const Eigen::Matrix3d body_R_world = attitude_.toRotationMatrix().transpose();
-    t.points.reserve(p.rows.size());
-    for (const PlanRow& r : p.rows) {
-      rattle::TrajectoryPoint pt;
-      pt.time_from_start = ros::Duration(r.t_s);
-      pt.position = msgs::toPointMsg(r.r_world);
-      pt.velocity = msgs::toMsg(r.v_world);
-      pt.orientation = msgs::toMsg(attitude_);
-      pt.angular_velocity = msgs::toMsg(Vec3::Zero());
-      pt.force_world = msgs::toMsg(r.F_world);
-      pt.force_body = msgs::toMsg(Vec3(body_R_world * r.F_world));
-      pt.torque_body = msgs::toMsg(Vec3::Zero());
-      t.points.push_back(pt);
-    }
+    // The attitude held over the whole translational plan (the glue's conversion, as the runner's).
+    const rattle::Trajectory t =
+        msgs::toMsg(mission::fromGlobalPlan(p, start_s, attitude_), start_s, world_frame_, "global", manager_->planId());
     plan_pub_.publish(t);
   }
 

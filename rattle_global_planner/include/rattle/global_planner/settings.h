@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "rattle/model/enum_names.h"
+#include "rattle/model/scenario.h"
 #include "rattle/model/types.h"
 
 namespace rattle {
@@ -17,10 +19,10 @@ using model::Vec3;
 /// same state space, propagator, validity checker, primitives and goal.
 enum class Algorithm { kRattle, kOmplRrt, kOmplKpiece1, kOmplSst, kOmplEst, kOmplPdst };
 
-/// Name used in the config file and the benchmark ("rattle", "ompl_rrt", ...).
+/// The names used in the config file and the benchmark ("rattle", "ompl_rrt", ...).
+const model::EnumNames<Algorithm>& algorithmNames();
+/// algorithmNames().name(a).
 const char* toString(Algorithm a);
-/// Inverse of toString; returns false for an unknown name.
-bool algorithmFromString(const std::string& name, Algorithm* a);
 /// Every algorithm, in benchmark order.
 std::vector<Algorithm> allAlgorithms();
 
@@ -84,6 +86,11 @@ struct GlobalPlannerSettings {
   /// Sets primitive_forces_world = axisPrimitives(force_N); throws std::invalid_argument unless
   /// force_N is positive and finite.
   void setPrimitiveForce(double force_N);
+  /// The robot's and the mission's facts: the default mass is the scenario's prior mass (clamped
+  /// to [mass_min_kg, mass_max_kg]) and the primitives, until the tube reports its executable limit,
+  /// use primitive_force_fraction of the tube's untightened world box for the robot's planning
+  /// force (model::primitiveForceMagnitude, docs/limits.md).
+  void applyScenario(const model::Scenario& scenario);
   /// One line per field, for the log at start-up.
   std::string describe() const;
 };

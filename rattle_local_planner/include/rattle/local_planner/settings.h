@@ -15,7 +15,7 @@ using model::Vec4;
 
 /// Covariance-based information weighting (paper, figure "CovarWeight").
 struct CovarWeightSettings {
-  enum class Mode { kNone, kCovariance, kFixed };
+  using Mode = model::InformationWeighting::Mode;  ///< the scenario's information_weighting.mode
   Mode mode{Mode::kCovariance};
   double alpha{2.2};  ///< tolerance factor above the floor (-)
   double beta{5.0};   ///< decay rate (-)
@@ -38,7 +38,9 @@ enum class WorldForceConstraint {
   kWorldBox,  ///< |(R(q_k) F_k)_i| <= force_max_world_i at each node's attitude (exact, 3 rows per stage)
   kBall,      ///< |F_k| <= min_i force_max_world_i (attitude-free, 1 row per stage, conservative)
 };
+const model::EnumNames<WorldForceConstraint>& worldForceConstraintNames();  ///< world_box, ball, none
 const char* toString(WorldForceConstraint c);
+const model::EnumNames<FisherVariant>& fisherVariantNames();  ///< prior_aware, plain
 
 struct LocalPlannerSettings {
   // Horizon
@@ -63,8 +65,8 @@ struct LocalPlannerSettings {
   /// tube's nominal MPC steer back onto the plan (the tube's guarantee is about its nominal).
   double world_force_fraction{1.0};
   WorldForceConstraint world_force_constraint{WorldForceConstraint::kWorldBox};
-  Vec3 velocity_max_world{Vec3::Constant(0.1)}; ///< m/s at the nodes
-  Vec3 omega_max_body{Vec3::Constant(0.1745)};  ///< rad/s at the nodes
+  Vec3 velocity_max_world{Vec3::Constant(0.1)}; ///< m/s at the nodes (at most the robot's max_speed)
+  Vec3 omega_max_body{Vec3::Constant(model::RobotDescription().max_angular_rate)};  ///< rad/s at the nodes: the robot's max_angular_rate
 
   // Obstacles
   bool inter_sample_margin{true};  ///< add the distance the robot can travel in dt/2 (see README)
@@ -88,14 +90,14 @@ struct LocalPlannerSettings {
   /// Loads and validates `file`, then applyRobot(robot); throws model::ConfigError naming the file
   /// and the field (a removed field such as limits.force_max_body is reported as such).
   static LocalPlannerSettings load(const std::string& file, const model::RobotDescription& robot);
-  /// Takes the force and torque boxes from the robot description (the one source of limits).
+  /// Takes the force, torque and angular-rate limits from the robot description (the one source of limits).
   void applyRobot(const model::RobotDescription& robot);
   /// World force box the plan keeps when the request carries none (no tube status yet): the tube's
   /// untightened box for the body box, model::inscribedWorldForceBox(force_max_body).
   Vec3 defaultForceMaxWorld() const;
-  /// Takes the mission's information weighting (mode, fixed Gamma) from the scenario's
-  /// information_weighting block: the weighting is a property of the mission, so it is written there
-  /// only. Until called, the mode is covariance (CovarWeight).
+  /// The robot's and the mission's facts: applyRobot(scenario.robot), then the information
+  /// weighting (mode, fixed Gamma) from the scenario's information_weighting block (a property of
+  /// the mission, so it is written there only). Until called, the mode is covariance (CovarWeight).
   void applyScenario(const model::Scenario& scenario);
   /// One-paragraph human-readable summary.
   std::string summary() const;
