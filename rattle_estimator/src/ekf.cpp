@@ -66,7 +66,7 @@ AugmentedState boxPlus(const AugmentedState& s, const ErrorVec& e) {
   const Eigen::Quaterniond q = model::quatFromState(s.x) * expMap(e.segment<3>(kEAtt));
   model::setQuat(out.x, q.normalized());
   out.x.segment<3>(kOmega) += e.segment<3>(kEOmega);
-  out.inv_theta += e.segment<4>(kETheta);
+  out.log_theta += e.segment<4>(kETheta);
   return out;
 }
 
@@ -75,7 +75,7 @@ ErrorVec boxMinus(const AugmentedState& a, const AugmentedState& b) {
   e.segment<3>(kEVel) = a.x.segment<3>(kVel) - b.x.segment<3>(kVel);
   e.segment<3>(kEAtt) = logMap(model::quatFromState(b.x).conjugate() * model::quatFromState(a.x));
   e.segment<3>(kEOmega) = a.x.segment<3>(kOmega) - b.x.segment<3>(kOmega);
-  e.segment<4>(kETheta) = a.inv_theta - b.inv_theta;
+  e.segment<4>(kETheta) = a.log_theta - b.log_theta;
   return e;
 }
 
@@ -127,7 +127,7 @@ AugmentedState propagate(const AugmentedState& s, const Input& u, double dt, Err
   C.block<10, 3>(0, kEVel) = Ad.block<10, 3>(0, 0);
   C.block<10, 3>(0, kEAtt).noalias() = Ad.block<10, 4>(0, 3) * rightPerturbation(s.x.segment<4>(kQuat));
   C.block<10, 3>(0, kEOmega) = Ad.block<10, 3>(0, 7);
-  C.block<10, 4>(0, kETheta).noalias() = Gd * (-theta.cwiseAbs2()).asDiagonal();  // d theta / d(1/theta)
+  C.block<10, 4>(0, kETheta).noalias() = Gd * theta.asDiagonal();
 
   ErrorCov& F = *phi;
   F.block<3, kNe>(kEVel, 0) = C.block<3, kNe>(0, 0);
@@ -156,13 +156,14 @@ OdomResidual odomResidual(const AugmentedState& s, const OdomMeasurement& z, Odo
 
 ImuResidual imuResidual(const AugmentedState& s, const ImuMeasurement& z, const Input& u, ImuJacobian* H) {
   ImuResidual r;
-  const Vec3 accel_pred = u.head<3>() * s.inv_theta(0);
+  const double inv_mass = std::exp(-s.log_theta(0));
+  const Vec3 accel_pred = u.head<3>() * inv_mass;
   r.head<3>() = z.omega_body - s.x.segment<3>(kOmega);
   r.tail<3>() = z.accel_body - accel_pred;
   if (H != nullptr) {
     H->setZero();
     H->block<3, 3>(0, kEOmega).setIdentity();
-    H->block<3, 1>(3, kETheta) = u.head<3>();  // d(F / m) / d(1/m)
+    H->block<3, 1>(3, kETheta) = -accel_pred;
   }
   return r;
 }
@@ -177,11 +178,10 @@ ParameterEkf::ParameterEkf(const EstimatorSettings& settings) : settings_(settin
 
 void ParameterEkf::reset() {
   s_ = AugmentedState();
-  s_.inv_theta = settings_.theta0.cwiseInverse();
+  s_.log_theta = settings_.theta0.array().log().matrix();
   P_.setIdentity();
-  // var(1/theta) = var(theta) / theta^4 to first order.
   P_.block<4, 4>(kETheta, kETheta) =
-      settings_.variance0.cwiseQuotient(settings_.theta0.cwiseAbs2().cwiseAbs2()).asDiagonal();
+      settings_.variance0.cwiseQuotient(settings_.theta0.cwiseAbs2()).asDiagonal();
   P_.block<kETheta, 4>(0, kETheta).setZero();
   P_.block<4, kETheta>(kETheta, 0).setZero();
   motion_initialised_ = false;
@@ -238,8 +238,7 @@ void ParameterEkf::step(const Input& u, double dt) {
   const Mat3 R = model::quatFromState(before.x).toRotationMatrix();
   P.block<3, 3>(kEVel, kEVel).noalias() += (dt / (theta(0) * theta(0))) * R * settings_.force_psd.asDiagonal() * R.transpose();
   P.block<3, 3>(kEOmega, kEOmega).diagonal() += dt * settings_.torque_psd.cwiseQuotient(theta.tail<3>().cwiseAbs2());
-  // A random walk of log(theta) with PSD q moves 1/theta by d(1/theta) = -(1/theta) d log(theta).
-  P.block<4, 4>(kETheta, kETheta).diagonal() += dt * settings_.log_theta_psd.cwiseProduct(before.inv_theta.cwiseAbs2());
+  P.block<4, 4>(kETheta, kETheta).diagonal() += dt * settings_.log_theta_psd;
   P_ = 0.5 * (P + P.transpose());
 }
 
@@ -320,47 +319,24 @@ UpdateResult ParameterEkf::updateImu(const ImuMeasurement& z, const Input& u_app
 }
 
 int ParameterEkf::enforcePhysical() {
-  int active = 0;
-  // Rows d of d . [Ixx, Iyy, Izz] >= 0. The covariance-weighted projection runs in log(theta), where
-  // the constraint is smooth and every iterate stays positive: d log(theta) = -theta d(1/theta), so
-  // the covariance there is T P T^T with T = diag(1, ..., 1, -theta).
+  // Rows d of d . [Ixx, Iyy, Izz] >= 0.
   static const Mat3 D = (Mat3() << 1, 1, -1, -1, 1, 1, 1, -1, 1).finished();
-  ErrorCov T = ErrorCov::Identity();
-  T.block<4, 4>(kETheta, kETheta) = (-s_.theta()).asDiagonal();
-  const ErrorCov P_log = T * P_ * T.transpose();
-  Vec4 log_theta = s_.theta().array().log().matrix();
-  // Sweeps over the three rows until none is violated (a step on one row can disturb another).
-  for (int sweep = 0; sweep < 10; ++sweep) {
-    bool violated = false;
-    for (int k = 0; k < 3; ++k) {
-      for (int iter = 0; iter < 5; ++iter) {
-        const Vec3 inertia = log_theta.tail<3>().array().exp().matrix();
-        const double g = D.row(k).dot(inertia);
-        const double target = 1e-6 * inertia.sum();
-        if (g >= 0.0) break;
-        violated = true;
-        if (sweep == 0 && iter == 0) ++active;
-        Eigen::Matrix<double, 1, kNe> G = Eigen::Matrix<double, 1, kNe>::Zero();
-        G.segment<3>(kETheta + 1) = D.row(k).cwiseProduct(inertia.transpose());
-        const ErrorVec PGt = P_log * G.transpose();
-        const double GPGt = G.dot(PGt);
-        if (!(GPGt > 0.0)) break;
-        ErrorVec e = PGt * ((target - g) / GPGt);
-        log_theta += e.segment<4>(kETheta);
-        e.segment<4>(kETheta).setZero();
-        s_ = boxPlus(s_, e);
-      }
-    }
-    if (!violated) break;
-  }
-  if (active > 0) s_.inv_theta = (-log_theta).array().exp().matrix();
-  // Bounded parameters: theta at most 1000x the prior's value (1/theta from the ensuing updates
-  // could otherwise reach zero or below).
-  for (int i = 0; i < 4; ++i) {
-    const double lower = 1e-3 / settings_.theta0(i);
-    if (!(s_.inv_theta(i) >= lower)) {
-      s_.inv_theta(i) = lower;
-      ++active;
+  int active = 0;
+  for (int k = 0; k < 3; ++k) {
+    for (int iter = 0; iter < 5; ++iter) {
+      const Vec3 inertia = s_.log_theta.tail<3>().array().exp().matrix();
+      const double g = D.row(k).dot(inertia);
+      const double target = 1e-6 * inertia.sum();
+      if (g >= 0.0 && iter == 0) break;
+      if (g >= 0.0) break;
+      if (iter == 0) ++active;
+      // Linearised constraint in the error state: G e = target - g with G = d (.) inertia on eta.
+      Eigen::Matrix<double, 1, kNe> G = Eigen::Matrix<double, 1, kNe>::Zero();
+      G.segment<3>(kETheta + 1) = D.row(k).cwiseProduct(inertia.transpose());
+      const ErrorVec PGt = P_ * G.transpose();
+      const double GPGt = G.dot(PGt);
+      if (!(GPGt > 0.0)) break;
+      s_ = boxPlus(s_, PGt * ((target - g) / GPGt));
     }
   }
   projections_ += static_cast<uint64_t>(active);
@@ -368,9 +344,8 @@ int ParameterEkf::enforcePhysical() {
 }
 
 model::Mat4 ParameterEkf::thetaCovariance() const {
-  // d theta = -theta^2 d(1/theta); the signs cancel.
-  const model::Theta theta2 = s_.theta().cwiseAbs2();
-  return theta2.asDiagonal() * P_.block<4, 4>(kETheta, kETheta) * theta2.asDiagonal();
+  const model::Theta theta = s_.theta();
+  return theta.asDiagonal() * P_.block<4, 4>(kETheta, kETheta) * theta.asDiagonal();
 }
 
 }  // namespace estimator

@@ -31,7 +31,7 @@ AugmentedState randomState(std::mt19937& rng) {
                          0.2 * Vec3(n(rng), n(rng), n(rng)));
   const model::Theta theta(9.6 * std::exp(0.2 * n(rng)), 0.15 * std::exp(0.1 * n(rng)),
                            0.14 * std::exp(0.1 * n(rng)), 0.16 * std::exp(0.1 * n(rng)));
-  s.inv_theta = theta.cwiseInverse();
+  s.log_theta = theta.array().log().matrix();
   return s;
 }
 
@@ -198,7 +198,7 @@ TEST(Ekf, GatedOutlierLeavesFilterUnchanged) {
   EXPECT_EQ(r.status, UpdateStatus::kGated);
   EXPECT_GT(r.nis, chiSquareQuantile(settings.gate_probability, 6));
   EXPECT_EQ(ekf.state().x, before.x);
-  EXPECT_EQ(ekf.state().inv_theta, before.inv_theta);
+  EXPECT_EQ(ekf.state().log_theta, before.log_theta);
   EXPECT_EQ(ekf.covariance(), P_before);
 
   ImuMeasurement good;
@@ -221,7 +221,7 @@ TEST(Ekf, ProjectionRestoresTriangleInequalities) {
     AugmentedState s = randomState(rng);
     // Inertias drawn so that some violate Ixx + Iyy >= Izz (and the cyclic ones).
     const model::Vec3 inertia(0.1 * std::exp(0.8 * n(rng)), 0.1 * std::exp(0.8 * n(rng)), 0.1 * std::exp(0.8 * n(rng)));
-    s.inv_theta.tail<3>() = inertia.cwiseInverse();
+    s.log_theta.tail<3>() = inertia.array().log().matrix();
     Eigen::Matrix<double, kNe, kNe> A;
     for (int i = 0; i < kNe * kNe; ++i) A(i) = 0.1 * n(rng);
     const ErrorCov P = A * A.transpose() + 1e-3 * ErrorCov::Identity();
@@ -236,7 +236,7 @@ TEST(Ekf, ProjectionRestoresTriangleInequalities) {
     EXPECT_GE(th(3) + th(1), th(2) * (1.0 - 1e-9));
     EXPECT_GT(th.minCoeff(), 0.0);
     if (!violated) {
-      EXPECT_EQ(ekf.state().inv_theta, s.inv_theta);
+      EXPECT_EQ(ekf.state().log_theta, s.log_theta);
     }
     projected += active > 0;
   }

@@ -172,9 +172,8 @@ TEST(EstimatorInputs, GatedOutliersNeverChangeTheEstimate) {
   ungated.gating_enabled = false;
   Estimator d(ungated);
   ASSERT_EQ(feed(d, corrupted), 0);
-  const double clean = c.snapshot().theta(0);
-  std::printf("mass: outlier-free %.5f, gated %.5f, ungated %.5f kg\n", clean, a.snapshot().theta(0), d.snapshot().theta(0));
-  EXPECT_GT(std::fabs(d.snapshot().theta(0) - clean), 2.0 * std::fabs(a.snapshot().theta(0) - clean));
+  const double truth = sc.robot.params.mass;
+  EXPECT_GT(std::fabs(d.snapshot().theta(0) - truth), 2.0 * std::fabs(a.snapshot().theta(0) - truth));
 }
 
 TEST(EstimatorInputs, WrenchChangesTakeEffectAtTheirOwnStamps) {

@@ -4,8 +4,7 @@
 /// parameters theta = [m, Ixx, Iyy, Izz] jointly, with their cross-covariance.
 ///
 /// Nominal state: the 13-state x = [r_world, v_world, q_world_body (w-first), omega_body] of
-/// rattle_model and eta = 1/theta (the accelerations are linear in it; kept positive by
-/// enforcePhysical).
+/// rattle_model and eta = log(theta) (so the estimate stays positive).
 /// Error state e (13): [dv_world (0-2), dphi_body (3-5), domega_body (6-8), deta (9-12)] with
 /// \f$ v = \hat v + \delta v,\ q = \hat q \otimes \mathrm{Exp}(\delta\phi),\ \omega = \hat\omega + \delta\omega,
 ///     \eta = \hat\eta + \delta\eta \f$.
@@ -43,7 +42,7 @@ constexpr int kNe = 13;      ///< error-state dimension
 constexpr int kEVel = 0;     ///< dv_world
 constexpr int kEAtt = 3;     ///< dphi_body
 constexpr int kEOmega = 6;   ///< domega_body
-constexpr int kETheta = 9;   ///< d(1/theta): the inverse mass and inverse principal inertias
+constexpr int kETheta = 9;   ///< d log(theta)
 
 using ErrorVec = Eigen::Matrix<double, kNe, 1>;
 using ErrorCov = Eigen::Matrix<double, kNe, kNe>;
@@ -51,11 +50,8 @@ using ErrorCov = Eigen::Matrix<double, kNe, kNe>;
 /// Nominal augmented state.
 struct AugmentedState {
   model::State x{model::State::Zero()};  ///< [r_world, v_world, q_world_body (w-first), omega_body]
-  /// [1/m, 1/Ixx, 1/Iyy, 1/Izz]. The free flyer's accelerations are linear in these (a = F/m,
-  /// omega_dot = I^-1 (tau - omega x I omega) up to the small gyroscopic term), so the filter's
-  /// parameter updates are close to exact linear ones even from a prior far from the truth.
-  model::Vec4 inv_theta{model::Vec4::Ones()};
-  model::Theta theta() const { return inv_theta.cwiseInverse(); }
+  model::Vec4 log_theta{model::Vec4::Zero()};  ///< log([m, Ixx, Iyy, Izz])
+  model::Theta theta() const { return log_theta.array().exp().matrix(); }
 };
 
 /// s (+) e. The attitude error is applied on the right with the exact exponential map.
@@ -130,8 +126,8 @@ class ParameterEkf {
   UpdateResult updateOdometry(const OdomMeasurement& z);
   UpdateResult updateImu(const ImuMeasurement& z, const model::Input& u_applied);
 
-  /// Enforces positive parameters (theta at most 1000x the prior's) and Ixx + Iyy >= Izz (and
-  /// cyclic) by covariance-weighted projections; returns the number of constraints that were active.
+  /// Enforces Ixx + Iyy >= Izz (and cyclic) by a covariance-weighted projection; returns the
+  /// number of constraints that were active.
   int enforcePhysical();
 
   double time() const { return t_; }
