@@ -20,7 +20,13 @@ TEST(EstimatorWithSimulator, ThetaNeesOver50SeedsInsideChiSquareInterval) {
   for (int seed = 1; seed <= kSeeds; ++seed) {
     const RunResult r = estimate(settings, simulate(sc, static_cast<unsigned>(seed), Manoeuvre{}, false, kDuration, kAccuracy));
     const model::Theta err = r.theta - truth;
-    sum_nees += nees<4>(err, r.cov);
+    const double n = nees<4>(err, r.cov);
+    if (n > 30.0) {
+      std::printf("[estimator] seed %d: NEES %.1f, error [%.4g %.4g %.4g %.4g], sigma [%.3g %.3g %.3g %.3g]\n", seed, n, err(0),
+                  err(1), err(2), err(3), std::sqrt(r.cov(0, 0)), std::sqrt(r.cov(1, 1)), std::sqrt(r.cov(2, 2)),
+                  std::sqrt(r.cov(3, 3)));
+    }
+    sum_nees += n;
     sum_imu_nis += r.mean_imu_nis;
     sum_odom_nis += r.mean_odom_nis;
   }

@@ -103,8 +103,12 @@ TEST(Glue, FallbackCarriesTheGlobalInputsAndHoldsAtTheEnd) {
   ASSERT_EQ(fb.size(), 11u);
   for (size_t k = 0; k < fb.size(); ++k) {
     EXPECT_NEAR(fb.points[k].t_s, 20.0 + 0.1 * k, 1e-12);
-    if (k <= 3) EXPECT_LT((fb.points[k].force_world - Vec3(0.05, 0, 0)).norm(), 1e-12) << "row " << k;
-    if (k >= 7) EXPECT_LT((fb.points[k].force_world - Vec3(0, -0.05, 0)).norm(), 1e-12) << "row " << k;
+    if (k <= 3) {
+      EXPECT_LT((fb.points[k].force_world - Vec3(0.05, 0, 0)).norm(), 1e-12) << "row " << k;
+    }
+    if (k >= 7) {
+      EXPECT_LT((fb.points[k].force_world - Vec3(0, -0.05, 0)).norm(), 1e-12) << "row " << k;
+    }
     EXPECT_EQ(fb.points[k].torque_body, Vec3::Zero());
     EXPECT_LT(fb.points[k].q_world_body.angularDistance(kYaw90), 1e-12);
   }
