@@ -30,7 +30,7 @@ double largestPrimitiveForce(const GlobalPlannerSettings& s) {
 }  // namespace
 
 ReplanManager::ReplanManager(const GlobalPlannerSettings& settings, const model::World& world)
-    : planner_(settings), mass_kg_(settings.default_mass_kg) {
+    : planner_(settings), time_budget_s_(settings.time_budget_s), mass_kg_(settings.default_mass_kg) {
   planner_.setWorld(world);
   primitive_force_N_ = largestPrimitiveForce(planner_.settings());
 }
@@ -43,6 +43,15 @@ bool ReplanManager::setRobotState(const TransState& x, double stamp_s, std::stri
   state_ = x;
   state_stamp_s_ = stamp_s;
   has_state_ = true;
+  return true;
+}
+
+bool ReplanManager::setTimeBudget(double budget_s, std::string* why) {
+  if (!std::isfinite(budget_s) || !(budget_s > 0.0)) {
+    if (why) *why = "time budget " + std::to_string(budget_s) + " s is not positive";
+    return false;
+  }
+  time_budget_s_ = budget_s;
   return true;
 }
 
@@ -191,6 +200,7 @@ ReplanEvent ReplanManager::replan(double now_s, const std::string& trigger) {
   req.start_world = x_sw;
   req.goal_position_world = goal_;
   req.mass_kg = mass_kg_;
+  req.time_budget_s = time_budget_s_;
   req.algorithm = s.algorithm;
   req.seed = s.seed + plans_tried_++;
   req.record_tree = s.publish_tree;

@@ -40,8 +40,11 @@ void GlobalPlannerSettings::setPrimitiveForce(double f) {
 }
 
 GlobalPlannerSettings GlobalPlannerSettings::load(const std::string& file) {
+  return fromConfig(model::ConfigNode::loadFile(file));
+}
+
+GlobalPlannerSettings GlobalPlannerSettings::fromConfig(const model::ConfigNode& root) {
   using model::ConfigNode;
-  const ConfigNode root = ConfigNode::loadFile(file);
   GlobalPlannerSettings s;
 
   const ConfigNode p = root["planner"];

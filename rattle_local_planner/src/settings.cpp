@@ -35,7 +35,10 @@ void LocalPlannerSettings::applyRobot(const model::RobotDescription& robot) {
 Vec3 LocalPlannerSettings::defaultForceMaxWorld() const { return model::inscribedWorldForceBox(force_max_body); }
 
 LocalPlannerSettings LocalPlannerSettings::load(const std::string& file, const model::RobotDescription& robot) {
-  const ConfigNode root = ConfigNode::loadFile(file);
+  return fromConfig(ConfigNode::loadFile(file), robot);
+}
+
+LocalPlannerSettings LocalPlannerSettings::fromConfig(const ConfigNode& root, const model::RobotDescription& robot) {
   LocalPlannerSettings s;
 
   const ConfigNode hz = root["horizon"];

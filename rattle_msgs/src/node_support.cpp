@@ -1,5 +1,7 @@
 #include "rattle/msgs/node_support.h"
 
+#include <cstdio>
+#include <limits>
 #include <map>
 
 #include "rattle/msgs/names.h"
@@ -19,27 +21,133 @@ std::string requireStringParam(const ros::NodeHandle& pnh, const std::string& na
 }
 
 void RejectCounter::reject(const std::string& what, const std::string& why) {
+  const Clock::time_point now = Clock::now();
+  std::string key = what + ": " + why;
+  const size_t paren = key.find(" (");
+  if (paren != std::string::npos) key.resize(paren);
+  std::lock_guard<std::mutex> lk(mu_);
   ++count_;
-  static std::map<std::string, ros::WallTime> last;
-  const std::string key = what + why;
-  const ros::WallTime now = ros::WallTime::now();
-  auto it = last.find(key);
-  if (it == last.end() || (now - it->second).toSec() > 2.0) {
+  last_ = now;
+  any_ = true;
+  if (by_reason_.count(key) || by_reason_.size() < kMaxReasons) {
+    ++by_reason_[key];
+  } else {
+    ++by_reason_["other"];
+  }
+  auto it = last_logged_.find(key);
+  if (it == last_logged_.end() || now - it->second > std::chrono::seconds(2)) {
     ROS_WARN("%s rejected: %s (%lu rejected so far)", what.c_str(), why.c_str(), static_cast<unsigned long>(count_));
-    last[key] = now;
+    if (last_logged_.size() < 4 * kMaxReasons) last_logged_[key] = now;
   }
 }
 
-StatusPublisher::StatusPublisher(ros::NodeHandle& nh, const std::string& node_name) : node_(node_name) {
-  pub_ = nh.advertise<rattle::NodeStatus>(std::string(names::kStatusPrefix) + node_name, 10, true);
+uint64_t RejectCounter::count() const {
+  std::lock_guard<std::mutex> lk(mu_);
+  return count_;
 }
 
-void StatusPublisher::publish(const model::LoopTimer& t, uint8_t level, const std::string& status,
-                              const std::string& reason, uint64_t inputs_rejected) {
+std::map<std::string, uint64_t> RejectCounter::byReason() const {
+  std::lock_guard<std::mutex> lk(mu_);
+  return by_reason_;
+}
+
+double RejectCounter::secondsSinceLast() const {
+  std::lock_guard<std::mutex> lk(mu_);
+  if (!any_) return std::numeric_limits<double>::infinity();
+  return std::chrono::duration<double>(Clock::now() - last_).count();
+}
+
+uint8_t Health::toNodeStatus(Level l) {
+  switch (l) {
+    case kOk:
+      return rattle::NodeStatus::OK;
+    case kWarn:
+      return rattle::NodeStatus::WARN;
+    case kError:
+      return rattle::NodeStatus::ERROR;
+  }
+  return rattle::NodeStatus::ERROR;
+}
+
+uint8_t Health::toDiagnostic(Level l) {
+  switch (l) {
+    case kOk:
+      return diagnostic_msgs::DiagnosticStatus::OK;
+    case kWarn:
+      return diagnostic_msgs::DiagnosticStatus::WARN;
+    case kError:
+      return diagnostic_msgs::DiagnosticStatus::ERROR;
+  }
+  return diagnostic_msgs::DiagnosticStatus::ERROR;
+}
+
+Health::Level Health::fromNodeStatus(uint8_t l) {
+  if (l == rattle::NodeStatus::OK) return kOk;
+  if (l == rattle::NodeStatus::WARN) return kWarn;
+  return kError;
+}
+
+const char* Health::name(Level l) {
+  switch (l) {
+    case kOk:
+      return "OK";
+    case kWarn:
+      return "WARN";
+    case kError:
+      return "ERROR";
+  }
+  return "ERROR";
+}
+
+namespace {
+std::string fmt(const char* f, double v) {
+  char b[64];
+  std::snprintf(b, sizeof(b), f, v);
+  return b;
+}
+}  // namespace
+
+StatusPublisher::StatusPublisher(ros::NodeHandle& nh, const std::string& node_name, const RejectCounter& rejects)
+    : node_(node_name), rejects_(rejects), updater_(nh, ros::NodeHandle("~")) {
+  pub_ = nh.advertise<rattle::NodeStatus>(std::string(names::kStatusPrefix) + node_name, 10, true);
+  updater_.setHardwareID("rattle/" + node_name);
+  updater_.add("timing", this, &StatusPublisher::timingTask);
+  updater_.add("inputs", this, &StatusPublisher::inputsTask);
+  updater_.add("state", this, &StatusPublisher::stateTask);
+  diag_timer_ = nh.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { updater_.force_update(); });
+}
+
+Health::Level StatusPublisher::timingLevel() const {
+  if (!any_miss_) return Health::kOk;
+  return Health::timing(std::chrono::duration<double>(std::chrono::steady_clock::now() - last_miss_).count());
+}
+
+void StatusPublisher::publish(const model::LoopTimer& t, uint8_t state_level, const std::string& status,
+                              const std::string& reason) {
   rattle::NodeStatus m;
+  {
+    std::lock_guard<std::mutex> lk(mu_);
+    reported_ = true;
+    last_s_ = t.last();
+    mean_s_ = t.mean();
+    max_s_ = t.max();
+    deadline_s_ = t.deadline();
+    cycles_ = t.cycles();
+    misses_ = t.deadlineMisses();
+    if (misses_ > misses_seen_) {
+      misses_seen_ = misses_;
+      last_miss_ = std::chrono::steady_clock::now();
+      any_miss_ = true;
+    }
+    state_level_ = Health::fromNodeStatus(state_level);
+    status_ = status;
+    reason_ = reason;
+    last_level_ = Health::worst(Health::worst(state_level_, timingLevel()),
+                                Health::inputs(rejects_.secondsSinceLast()));
+    m.level = Health::toNodeStatus(last_level_);
+  }
   m.header.stamp = ros::Time::now();
   m.node = node_;
-  m.level = level;
   m.status = status;
   m.reason = reason;
   m.compute_last_ms = 1e3 * t.last();
@@ -48,8 +156,62 @@ void StatusPublisher::publish(const model::LoopTimer& t, uint8_t level, const st
   m.deadline_ms = 1e3 * t.deadline();
   m.cycles = t.cycles();
   m.deadline_misses = t.deadlineMisses();
-  m.inputs_rejected = inputs_rejected;
+  m.inputs_rejected = rejects_.count();
   pub_.publish(m);
+}
+
+void StatusPublisher::setState(std::vector<std::pair<std::string, std::string>> values) {
+  std::lock_guard<std::mutex> lk(mu_);
+  state_values_ = std::move(values);
+}
+
+Health::Level StatusPublisher::lastLevel() const {
+  std::lock_guard<std::mutex> lk(mu_);
+  return last_level_;
+}
+
+void StatusPublisher::timingTask(diagnostic_updater::DiagnosticStatusWrapper& s) {
+  std::lock_guard<std::mutex> lk(mu_);
+  const Health::Level l = timingLevel();
+  if (!reported_) {
+    s.summary(Health::toDiagnostic(Health::kOk), "no cycle yet");
+  } else if (l == Health::kOk) {
+    s.summary(Health::toDiagnostic(l), "last " + fmt("%.3g", 1e3 * last_s_) + " ms of " +
+                                           (deadline_s_ > 0 ? fmt("%.4g", 1e3 * deadline_s_) + " ms deadline" : "no deadline"));
+  } else {
+    s.summary(Health::toDiagnostic(l), "deadline missed in the last " + fmt("%.0f", Health::kRecentS) + " s (" +
+                                           std::to_string(misses_) + " of " + std::to_string(cycles_) + " cycles)");
+  }
+  s.add("compute last (ms)", fmt("%.4g", 1e3 * last_s_));
+  s.add("compute mean (ms)", fmt("%.4g", 1e3 * mean_s_));
+  s.add("compute max (ms)", fmt("%.4g", 1e3 * max_s_));
+  s.add("deadline (ms)", fmt("%.4g", 1e3 * deadline_s_));
+  s.add("cycles", cycles_);
+  s.add("deadline misses", misses_);
+}
+
+void StatusPublisher::inputsTask(diagnostic_updater::DiagnosticStatusWrapper& s) {
+  const double since = rejects_.secondsSinceLast();
+  const Health::Level l = Health::inputs(since);
+  const uint64_t n = rejects_.count();
+  if (l == Health::kOk) {
+    s.summary(Health::toDiagnostic(l), n == 0 ? "no input rejected" : std::to_string(n) + " rejected, none in the last " +
+                                                                       fmt("%.0f", Health::kRecentS) + " s");
+  } else {
+    s.summary(Health::toDiagnostic(l), "input rejected " + fmt("%.1f", since) + " s ago (" + std::to_string(n) +
+                                           " since start)");
+  }
+  s.add("rejected", n);
+  for (const auto& kv : rejects_.byReason()) s.add("rejected: " + kv.first, kv.second);
+}
+
+void StatusPublisher::stateTask(diagnostic_updater::DiagnosticStatusWrapper& s) {
+  std::lock_guard<std::mutex> lk(mu_);
+  s.summary(Health::toDiagnostic(state_level_), reason_.empty() ? status_ : status_ + ": " + reason_);
+  s.add("status", status_);
+  s.add("reason", reason_);
+  s.add("node level (NodeStatus)", Health::name(last_level_));
+  for (const auto& kv : state_values_) s.add(kv.first, kv.second);
 }
 
 double slowdownParam(const ros::NodeHandle& pnh) {

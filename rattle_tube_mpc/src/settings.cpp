@@ -20,8 +20,9 @@ const model::EnumNames<WorldForceLimit>& worldForceLimitNames() {
   return names;
 }
 
-TubeMpcSettings TubeMpcSettings::load(const std::string& file) {
-  const ConfigNode root = ConfigNode::loadFile(file);
+TubeMpcSettings TubeMpcSettings::load(const std::string& file) { return fromConfig(ConfigNode::loadFile(file)); }
+
+TubeMpcSettings TubeMpcSettings::fromConfig(const ConfigNode& root) {
   TubeMpcSettings s;
 
   const ConfigNode c = root["controller"];

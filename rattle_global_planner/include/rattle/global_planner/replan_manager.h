@@ -46,6 +46,10 @@ class ReplanManager {
   /// model::primitiveForceMagnitude from the tube's executable limit (docs/limits.md); applied at
   /// the next (re)plan. Rejects non-positive or non-finite values.
   bool setPrimitiveForce(double force_N, std::string* why);
+  /// Wall-clock budget (s) of the next plans (initially the settings' time_budget; live tuning).
+  /// Rejects non-positive or non-finite values.
+  bool setTimeBudget(double budget_s, std::string* why);
+  double timeBudget() const { return time_budget_s_; }
   /// Magnitude the next plan will use (N).
   double primitiveForce() const { return primitive_force_N_; }
 
@@ -78,6 +82,7 @@ class ReplanManager {
 
   GlobalPlanner planner_;
   double primitive_force_N_{0.0};
+  double time_budget_s_{0.0};
   Plan plan_;
   double plan_start_s_{0.0};
   unsigned int plan_id_{0};

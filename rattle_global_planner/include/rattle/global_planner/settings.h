@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "rattle/model/config.h"
 #include "rattle/model/enum_names.h"
 #include "rattle/model/scenario.h"
 #include "rattle/model/types.h"
@@ -81,6 +82,8 @@ struct GlobalPlannerSettings {
 
   /// Loads and validates; throws model::ConfigError naming the file and field.
   static GlobalPlannerSettings load(const std::string& file);
+  /// The same from an already parsed file (e.g. one a node patched with live-tuned values).
+  static GlobalPlannerSettings fromConfig(const model::ConfigNode& root);
   /// Primitive set of the flight code's shape: zero and +-force on each world axis.
   static std::vector<Vec3> axisPrimitives(double force_N);
   /// Sets primitive_forces_world = axisPrimitives(force_N); throws std::invalid_argument unless

@@ -3,6 +3,7 @@
 /// Settings of the information-aware local planner, loaded once from config/local_planner.yaml.
 #include <string>
 
+#include "rattle/model/config.h"
 #include "rattle/model/scenario.h"
 #include "rattle/model/types.h"
 
@@ -90,6 +91,8 @@ struct LocalPlannerSettings {
   /// Loads and validates `file`, then applyRobot(robot); throws model::ConfigError naming the file
   /// and the field (a removed field such as limits.force_max_body is reported as such).
   static LocalPlannerSettings load(const std::string& file, const model::RobotDescription& robot);
+  /// The same from an already parsed file (e.g. one a node patched with live-tuned values).
+  static LocalPlannerSettings fromConfig(const model::ConfigNode& root, const model::RobotDescription& robot);
   /// Takes the force, torque and angular-rate limits from the robot description (the one source of limits).
   void applyRobot(const model::RobotDescription& robot);
   /// World force box the plan keeps when the request carries none (no tube status yet): the tube's

@@ -5,6 +5,7 @@
 /// file and the field.
 #include <string>
 
+#include "rattle/model/config.h"
 #include "rattle/model/enum_names.h"
 #include "rattle/model/scenario.h"
 #include "rattle/model/types.h"
@@ -77,6 +78,8 @@ struct TubeMpcSettings {
   void applyScenario(const model::Scenario& scenario);
   /// worldForceLimit(*this, force_max_body_N).
   model::Vec3 worldForceLimitForRobot() const;
+  /// The same from an already parsed file (e.g. one a node patched with live-tuned values).
+  static TubeMpcSettings fromConfig(const model::ConfigNode& root);
   /// One-line summary for logs.
   std::string summary() const;
 };
