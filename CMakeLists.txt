@@ -20,15 +20,17 @@ find_package(Threads REQUIRED)
 
 set(RATTLE_ROS_COMPONENTS
   roscpp std_msgs std_srvs geometry_msgs nav_msgs sensor_msgs visualization_msgs rosgraph_msgs
-  tf2 tf2_ros tf2_geometry_msgs message_generation)
+  tf2 tf2_ros tf2_geometry_msgs message_generation diagnostic_msgs diagnostic_updater dynamic_reconfigure)
 
 if(NOT RATTLE_CORES_ONLY)
   find_package(catkin REQUIRED COMPONENTS ${RATTLE_ROS_COMPONENTS})
   add_message_files(DIRECTORY rattle_msgs/msg)
   generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+  # Live tuning (dynamic_reconfigure): generates rattle/<Name>Config.h for the nodes.
+  generate_dynamic_reconfigure_options(cfg/LocalPlanner.cfg cfg/TubeMpc.cfg cfg/GlobalPlanner.cfg)
   catkin_package(
     CATKIN_DEPENDS message_runtime roscpp std_msgs geometry_msgs nav_msgs sensor_msgs
-                   visualization_msgs tf2 tf2_ros)
+                   visualization_msgs tf2 tf2_ros diagnostic_msgs diagnostic_updater dynamic_reconfigure)
 else()
   enable_testing()
   set(CATKIN_PACKAGE_BIN_DESTINATION bin)

@@ -27,6 +27,10 @@
   <depend>tf2_ros</depend>
   <depend>tf2_geometry_msgs</depend>
   <depend>rosbag</depend>
+  <depend>diagnostic_msgs</depend>
+  <depend>diagnostic_updater</depend>
+  <depend>dynamic_reconfigure</depend>
+  <exec_depend>diagnostic_aggregator</exec_depend>
 
   <depend>eigen</depend>
   <depend>yaml-cpp</depend>

@@ -42,3 +42,7 @@ solver:
   exact_hessian: true         # false: limited-memory quasi-Newton (comparison only)
   warm_start: true
   print_level: 0
+node:                         # the ROS node (rattle_local_planner_node); the in-process runner replans every N dt
+  replan_period: 12.0         # s of ROS time between periodic replans (T_l = N dt); live-tunable
+  max_state_age: 1.0          # s; older odometry is stale and the plan is skipped
+  tube_status_timeout: 1.0    # s; an older tube status no longer limits the plan's world force

@@ -21,8 +21,6 @@
 
   <include file="$(find rattle)/launch/global_planner.launch">
     <arg name="scenario" value="$(arg scenario)"/>
-    <arg name="state_source" value="odom"/>
-    <arg name="plan_to_scenario_goal" value="true"/>
   </include>
 
   <include file="$(find rattle)/launch/local_planner.launch">

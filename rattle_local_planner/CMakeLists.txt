@@ -15,5 +15,5 @@ rattle_add_gtest(rattle_local_planner_test
 
 # The node calls the flight loop's glue (rattle_mission) and reads the estimator's settings for its
 # measurement model (nodes may use any component).
-rattle_add_node(rattle_local_planner_node SOURCES node/local_planner_node.cpp
+rattle_add_node(rattle_local_planner_node SOURCES node/local_planner_node.cpp node/local_planner_tuning.cpp
   DEPS rattle_local_planner rattle_estimator rattle_mission)

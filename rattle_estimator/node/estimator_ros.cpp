@@ -1,6 +1,11 @@
 #include "estimator_ros.h"
 
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+
 #include "estimator_conversions.h"
+#include "rattle/estimator/consistency.h"
 #include "rattle/model/scenario.h"
 #include "rattle/msgs/conversions.h"
 #include "rattle/msgs/names.h"
@@ -15,7 +20,13 @@ EstimatorNode::EstimatorNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   pnh.param<std::string>("scenario", scenario_file, "");
   settings_ = msgs::loadOrDie<EstimatorSettings>(node, [&]() {
     EstimatorSettings s = EstimatorSettings::load(settings_file);
-    if (!scenario_file.empty()) s.applyScenario(model::Scenario::load(scenario_file));
+    if (!scenario_file.empty()) {
+      const model::Scenario sc = model::Scenario::load(scenario_file);
+      s.applyScenario(sc);
+      // Only for the consistency report on /diagnostics (never used by the filter).
+      truth_ = sc.robot.params.theta();
+      have_truth_ = true;
+    }
     return s;
   });
   pnh.param<std::string>("world_frame", world_frame_, names::kWorldFrame);
@@ -26,7 +37,7 @@ EstimatorNode::EstimatorNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
 
   loop_timer_.setDeadline(1.0 / 62.5);
   loop_timer_.setSlowdown(msgs::slowdownParam(pnh));
-  status_ = std::make_unique<msgs::StatusPublisher>(nh, "estimator");
+  status_ = std::make_unique<msgs::StatusPublisher>(nh, "estimator", rejects_);
   estimate_pub_ = nh.advertise<rattle::ParameterEstimate>(names::kEstimate, 1, true);
   const ros::TransportHints hints = ros::TransportHints().tcpNoDelay();
   odom_sub_ = nh.subscribe(names::kOdom, 100, &EstimatorNode::onOdometry, this, hints);
@@ -107,7 +118,52 @@ void EstimatorNode::onPublish(const ros::TimerEvent&) {
     level = rattle::NodeStatus::WARN;
     reason = s.health_reason;
   }
-  status_->publish(loop_timer_, level, status, reason, rejects_.count());
+  reportState(s);
+  status_->publish(loop_timer_, level, status, reason);
+}
+
+namespace {
+void push(std::deque<double>* w, double v, size_t n) {
+  if (!std::isfinite(v)) return;
+  w->push_back(v);
+  while (w->size() > n) w->pop_front();
+}
+double mean(const std::deque<double>& w) {
+  return w.empty() ? std::nan("") : std::accumulate(w.begin(), w.end(), 0.0) / static_cast<double>(w.size());
+}
+std::string num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof(b), "%.4g", v);
+  return b;
+}
+}  // namespace
+
+void EstimatorNode::reportState(const EstimateSnapshot& s) {
+  push(&odom_nis_window_, est_->lastOdomNis(), kWindow);
+  push(&imu_nis_window_, est_->lastImuNis(), kWindow);
+  std::vector<std::pair<std::string, std::string>> v;
+  v.emplace_back("health", s.health == Health::kOk ? "ok" : s.health == Health::kDegraded ? "degraded" : "at prior");
+  v.emplace_back("health reason", s.health_reason);
+  static const char* kNames[4] = {"m (kg)", "Ixx (kg m^2)", "Iyy (kg m^2)", "Izz (kg m^2)"};
+  for (int i = 0; i < 4; ++i) {
+    v.emplace_back(std::string("theta ") + kNames[i],
+                   num(s.theta(i)) + " +- " + num(std::sqrt(std::max(0.0, s.covariance(i, i)))) + " (1 sigma)");
+  }
+  const EstimatorCounters& c = est_->counters();
+  v.emplace_back("measurements used", std::to_string(c.measurementsUsed()));
+  v.emplace_back("measurements gated", std::to_string(c.measurementsRejected()));
+  v.emplace_back("NIS window mean (odometry)", num(mean(odom_nis_window_)));
+  v.emplace_back("NIS window mean (imu)", num(mean(imu_nis_window_)));
+  if (have_truth_) {
+    const model::Theta e = s.theta - truth_;
+    push(&nees_window_, nees<4>(e, s.covariance), kWindow);
+    const double n = static_cast<double>(nees_window_.size());
+    v.emplace_back("NEES window mean (vs simulated truth, 4 dof)", num(mean(nees_window_)));
+    v.emplace_back("NEES window 95% band of the mean (independent samples)",
+                   "[" + num(chiSquareQuantile(0.025, 4.0 * n) / n) + ", " + num(chiSquareQuantile(0.975, 4.0 * n) / n) + "]");
+    v.emplace_back("NEES window samples", std::to_string(nees_window_.size()));
+  }
+  status_->setState(std::move(v));
 }
 
 }  // namespace estimator

@@ -1,6 +1,7 @@
 #pragma once
 // ROS wiring of the estimator: the node class (params, subscriptions,
 // publication timer, reset service, status). All estimation is in the core (rattle_estimator).
+#include <deque>
 #include <memory>
 #include <string>
 
@@ -31,6 +32,8 @@ class EstimatorNode {
   void checkClock();
   bool checkFrame(const std::string& topic, const std::string& got, const std::string& expected);
   void account(const std::string& topic, InputStatus s);
+  /// The estimator's own state for /diagnostics: health, NIS windows, NEES window (simulation).
+  void reportState(const EstimateSnapshot& s);
 
   EstimatorSettings settings_;
   std::unique_ptr<Estimator> est_;
@@ -41,6 +44,10 @@ class EstimatorNode {
   ros::Timer publish_timer_;
   msgs::RejectCounter rejects_;
   std::unique_ptr<msgs::StatusPublisher> status_;
+  bool have_truth_{false};       ///< a scenario names the simulated robot: NEES against its truth
+  model::Theta truth_{model::Theta::Zero()};
+  static constexpr size_t kWindow = 50;  ///< samples (at publish_rate) in the NIS / NEES windows
+  std::deque<double> nees_window_, odom_nis_window_, imu_nis_window_;
   model::LoopTimer loop_timer_;
   ros::Time last_now_;
   uint64_t clock_resets_{0};

@@ -1,6 +1,14 @@
 // rattle_global_planner_node: ROS wiring of the global planner (parameters, messages, timers); the
 // replanning rules and the planner live in the ROS-free core (ReplanManager, GlobalPlanner).
+// Single-threaded (ros::spin): plans run inside callbacks, so a live-tuned time budget
+// (dynamic_reconfigure) applies from the next plan, never during one.
 #include <algorithm>
+#include <cstdio>
+
+#include <boost/thread/recursive_mutex.hpp>
+#include <dynamic_reconfigure/server.h>
+#include <rattle/GlobalPlannerConfig.h>
+#include <yaml-cpp/yaml.h>
 #include <memory>
 #include <string>
 
@@ -36,19 +44,18 @@ bool worldFrame(const std::string& frame, const std::string& world) { return fra
 
 class GlobalPlannerNode {
  public:
-  GlobalPlannerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), status_(nh, kNodeName) {
-    const std::string settings_file = msgs::requireStringParam(pnh, "settings");
+  GlobalPlannerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
+      : nh_(nh), status_(nh, kNodeName, rejects_), reconfigure_(reconfigure_mutex_, pnh) {
+    settings_file_ = msgs::requireStringParam(pnh, "settings");
     const std::string scenario_file = msgs::requireStringParam(pnh, "scenario");
-    settings_ = msgs::loadOrDie<GlobalPlannerSettings>(
-        "global_planner", [&] { return GlobalPlannerSettings::load(settings_file); });
+    settings_ = msgs::loadOrDie<GlobalPlannerSettings>("global_planner", [&] {
+      const model::ConfigNode root = model::ConfigNode::loadFile(settings_file_);
+      settings_yaml_ = root.raw();
+      plan_to_scenario_goal_ = root["replanning"].getBool("plan_to_scenario_goal");
+      return GlobalPlannerSettings::fromConfig(root);
+    });
     scenario_ = msgs::loadOrDie<model::Scenario>("global_planner", [&] { return model::Scenario::load(scenario_file); });
-    pnh.param("state_source", settings_.state_source, settings_.state_source);
-    if (settings_.state_source != "ground_truth" && settings_.state_source != "odom") {
-      ROS_FATAL("global_planner: ~state_source must be ground_truth or odom, got '%s'", settings_.state_source.c_str());
-      ros::shutdown();
-      std::exit(2);
-    }
-    pnh.param("plan_to_scenario_goal", plan_to_scenario_goal_, true);
+    // The scenario's hold; a test may shorten it.
     pnh.param("hold_before_plan", hold_before_plan_s_, scenario_.hold_before_plan_s);
     world_frame_ = scenario_.world.frame_id;
     attitude_ = scenario_.goal.pose.world_q_body;
@@ -77,9 +84,36 @@ class GlobalPlannerNode {
     replan_srv_ = nh.advertiseService(names::kReplan, &GlobalPlannerNode::onReplan, this);
     tick_ = nh.createTimer(ros::Duration(1.0 / settings_.status_rate_hz), &GlobalPlannerNode::onTick, this);
     setStatus(rattle::NodeStatus::OK, "waiting", "no goal yet");
+    {
+      rattle::GlobalPlannerConfig c;
+      c.time_budget = manager_->timeBudget();
+      boost::recursive_mutex::scoped_lock lk(reconfigure_mutex_);
+      reconfigure_.updateConfig(c);  // the server starts from the settings file's values
+    }
+    reconfigure_.setCallback([this](rattle::GlobalPlannerConfig& c, uint32_t) { onReconfigure(c); });
   }
 
  private:
+  // Live tuning: validated by the settings loader on the file with the new value (the same checks);
+  // a refused value is logged and counted as a rejected input, and the old one stays.
+  void onReconfigure(rattle::GlobalPlannerConfig& c) {
+    YAML::Node y = YAML::Clone(settings_yaml_);
+    y["planner"]["time_budget"] = c.time_budget;
+    std::string why;
+    try {
+      const GlobalPlannerSettings s = GlobalPlannerSettings::fromConfig(model::ConfigNode(y, "live tuning of " + settings_file_));
+      if (!manager_->setTimeBudget(s.time_budget_s, &why)) throw std::invalid_argument(why);
+    } catch (const std::exception& e) {
+      rejects_.reject("live tuning", std::string(e.what()) + "; the previous values stay");
+      c.time_budget = manager_->timeBudget();
+      publishStatus();
+      return;
+    }
+    timer_.setDeadline(manager_->timeBudget());
+    ROS_INFO("global_planner: live tuning: time budget %.3g s from the next plan", manager_->timeBudget());
+    publishStatus();
+  }
+
   void onGoal(const geometry_msgs::PoseStamped& m) {
     const Vec3 g = msgs::fromMsg(m.pose.position);
     if (!worldFrame(m.header.frame_id, world_frame_)) {
@@ -151,7 +185,7 @@ class GlobalPlannerNode {
     } else if (manager_->pending()) {
       handle(manager_->tick(now()), "retry");
     }
-    status_.publish(timer_, level_, status_text_, reason_, rejects_.count());
+    publishStatus();
   }
 
   void handle(const ReplanEvent& ev, const std::string& what) {
@@ -224,17 +258,35 @@ class GlobalPlannerNode {
     marker_pub_.publish(arr);
   }
 
+  // A rejected input leaves the planner's own state as it is; the shared level mapping raises the
+  // node's level while rejections are recent.
   void reject(const std::string& what, const std::string& why) {
     rejects_.reject(what, why);
-    setStatus(rattle::NodeStatus::WARN, manager_ && manager_->hasPlan() ? "planned" : "waiting",
-              "rejected " + what + ": " + why);
+    publishStatus();
   }
 
   void setStatus(uint8_t level, const std::string& status, const std::string& reason) {
     level_ = level;
     status_text_ = status;
     reason_ = reason;
-    status_.publish(timer_, level_, status_text_, reason_, rejects_.count());
+    publishStatus();
+  }
+
+  void publishStatus() {
+    if (manager_) {
+      const PlanResult& r = manager_->lastResult();
+      char buf[64];
+      std::snprintf(buf, sizeof(buf), "%.3g", manager_->timeBudget());
+      status_.setState({{"plans", std::to_string(manager_->planId())},
+                        {"last plan status", toString(r.status)},
+                        {"last plan reason", r.reason},
+                        {"last solve time (ms)", std::to_string(1e3 * r.solve_time_s)},
+                        {"tree nodes", std::to_string(r.tree_nodes)},
+                        {"time budget (s)", buf},
+                        {"mass for plans (kg)", std::to_string(manager_->mass())},
+                        {"primitive force (N)", std::to_string(manager_->primitiveForce())}});
+    }
+    status_.publish(timer_, level_, status_text_, reason_);
   }
 
   double now() const { return ros::Time::now().toSec(); }
@@ -246,6 +298,10 @@ class GlobalPlannerNode {
   model::LoopTimer timer_;
   msgs::StatusPublisher status_;
   msgs::RejectCounter rejects_;
+  boost::recursive_mutex reconfigure_mutex_;
+  dynamic_reconfigure::Server<rattle::GlobalPlannerConfig> reconfigure_;
+  std::string settings_file_;
+  YAML::Node settings_yaml_;  ///< the settings file as parsed at start-up (live tuning patches a copy)
   ros::Publisher plan_pub_, marker_pub_;
   ros::Subscriber goal_sub_, obstacles_sub_, insert_sub_, estimate_sub_, state_sub_, tube_sub_;
   ros::ServiceServer replan_srv_;

@@ -6,8 +6,14 @@
 // One worker thread owns the planner: it takes a snapshot of the newest inputs under `mu_`, solves
 // without holding it, and publishes the plan, its info, markers and the status. Requests posted
 // while a solve is in flight coalesce into one re-plan right after it, with the inputs of that time.
+// Live tuning (dynamic_reconfigure, spin thread) validates a change and leaves it under `mu_`; the
+// worker takes it with the next snapshot (a new planner with the new settings), never mid-solve.
 #include <Eigen/Cholesky>
+#include <boost/thread/recursive_mutex.hpp>
+#include <dynamic_reconfigure/server.h>
+#include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <condition_variable>
 #include <limits>
 #include <memory>
@@ -33,6 +39,7 @@
 #include "rattle/msgs/names.h"
 #include "rattle/msgs/node_support.h"
 #include "rattle/msgs/trajectory_msg.h"
+#include "local_planner_tuning.h"
 
 namespace rattle {
 namespace {
@@ -77,12 +84,11 @@ class LocalPlannerNode {
           return model::Scenario::load(msgs::requireStringParam(pnh, "scenario"));
         })),
         // Force and torque limits come from the scenario's robot file (docs/limits.md); the
-        // information weighting is the scenario's.
-        settings_(msgs::loadOrDie<LocalPlannerSettings>(kNodeName, [&] {
-          LocalPlannerSettings s = LocalPlannerSettings::load(msgs::requireStringParam(pnh, "config"), scenario_.robot);
-          s.applyScenario(scenario_);
-          return s;
+        // information weighting is the scenario's; the node's timing is the file's `node` block.
+        tuning_(msgs::loadOrDie<local_planner_node::Tuning>(kNodeName, [&] {
+          return local_planner_node::Tuning(msgs::requireStringParam(pnh, "config"), scenario_);
         })),
+        settings_(tuning_.current().planner),
         measurement_(msgs::loadOrDie<model::MeasurementModel>(kNodeName, [&] {
           // The estimator's own settings and scenario, as the estimator node applies them: the
           // plans' Fisher information uses the estimator's measurement model.
@@ -91,17 +97,14 @@ class LocalPlannerNode {
           es.applyScenario(scenario_);
           return es.measurementModel();
         })),
-        planner_(settings_, measurement_),
-        status_(nh, kNodeName) {
-    pnh.param("replan_period", replan_period_s_, 12.0);
-    pnh.param("max_state_age", max_state_age_s_, 1.0);
-    pnh.param("tube_status_timeout", tube_status_timeout_s_, 1.0);
-    if (!(replan_period_s_ > 0.0) || !(max_state_age_s_ > 0.0) || !(tube_status_timeout_s_ > 0.0)) {
-      ROS_FATAL("%s: ~replan_period, ~max_state_age and ~tube_status_timeout must be positive", kNodeName);
-      ros::shutdown();
-      std::exit(2);
-    }
-    timer_.setDeadline(replan_period_s_);
+        planner_(std::make_unique<LocalPlanner>(settings_, measurement_)),
+        status_(nh, kNodeName, rejects_),
+        reconfigure_(reconfigure_mutex_, pnh) {
+    const local_planner_node::NodeSettings& ns = tuning_.current().node;
+    replan_period_s_ = ns.replan_period_s;
+    max_state_age_s_ = ns.max_state_age_s;
+    tube_status_timeout_s_ = ns.tube_status_timeout_s;
+    timer_.setDeadline(ns.replan_period_s);
     // The slow-down is applied here (an interruptible wait in the worker), not by the LoopTimer.
     slowdown_ = msgs::slowdownParam(pnh);
     world_ = scenario_.world;
@@ -110,16 +113,23 @@ class LocalPlannerNode {
     plan_pub_ = nh.advertise<rattle::Trajectory>(names::kLocalPlan, 2, true);
     info_pub_ = nh.advertise<rattle::LocalPlanInfo>(kInfoTopic, 2, true);
     marker_pub_ = nh.advertise<visualization_msgs::MarkerArray>(names::kLocalPlanMarkers, 2, true);
-    status_.publish(timer_, rattle::NodeStatus::WARN, "waiting", "no global plan yet", 0);
+    status_.publish(timer_, rattle::NodeStatus::WARN, "waiting", "no global plan yet");
+    {
+      // The server starts from the settings file's values (not the .cfg defaults).
+      const rattle::LocalPlannerConfig c = tuning_.toConfig();
+      boost::recursive_mutex::scoped_lock lk(reconfigure_mutex_);
+      reconfigure_.updateConfig(c);
+    }
+    reconfigure_.setCallback([this](rattle::LocalPlannerConfig& c, uint32_t) { onReconfigure(c); });
     worker_ = std::thread(&LocalPlannerNode::workerLoop, this);
     global_sub_ = nh.subscribe(names::kGlobalPlan, 2, &LocalPlannerNode::onGlobalPlan, this);
     estimate_sub_ = nh.subscribe(names::kEstimate, 5, &LocalPlannerNode::onEstimate, this);
     odom_sub_ = nh.subscribe(names::kOdom, 20, &LocalPlannerNode::onOdom, this);
     obstacles_sub_ = nh.subscribe(names::kObstacles, 2, &LocalPlannerNode::onObstacles, this);
     tube_sub_ = nh.subscribe(names::kTubeStatus, 2, &LocalPlannerNode::onTubeStatus, this);
-    replan_timer_ = nh.createTimer(ros::Duration(replan_period_s_), [this](const ros::TimerEvent&) { request("period"); });
+    replan_timer_ = nh.createTimer(ros::Duration(replan_period_s_.load()), [this](const ros::TimerEvent&) { request("period"); });
     ROS_INFO("%s: %s; replan every %.1f s (solves on a worker thread)", kNodeName, settings_.summary().c_str(),
-             replan_period_s_);
+             replan_period_s_.load());
   }
 
   ~LocalPlannerNode() { stop(); }
@@ -130,8 +140,8 @@ class LocalPlannerNode {
     {
       std::lock_guard<std::mutex> lk(mu_);
       stop_ = true;
+      planner_->cancel();  // under mu_: the worker replaces planner_ only under mu_
     }
-    planner_.cancel();
     cv_.notify_all();
     if (worker_.joinable()) worker_.join();
   }
@@ -218,9 +228,26 @@ class LocalPlannerNode {
     request(kWhyGlobalPlan);
   }
 
-  void reject(const std::string& what, const std::string& why) {
+  void reject(const std::string& what, const std::string& why) { rejects_.reject(what, why); }
+
+  // Live tuning (spin thread): validated by the settings loader; applied by the worker at its next
+  // snapshot. A refused change is logged, counted as a rejected input, and the old values stay.
+  void onReconfigure(rattle::LocalPlannerConfig& c) {
+    local_planner_node::TunedSettings t;
+    std::string why;
+    if (!tuning_.apply(c, &t, &why)) {
+      rejects_.reject("live tuning", why + "; the previous values stay");
+      c = tuning_.toConfig();
+      return;
+    }
+    if (t.node.replan_period_s != replan_period_s_) {
+      replan_period_s_ = t.node.replan_period_s;
+      replan_timer_.setPeriod(ros::Duration(t.node.replan_period_s));
+    }
+    ROS_INFO("%s: live tuning: %s, replan every %.1f s (from the next plan)", kNodeName, t.planner.summary().c_str(),
+             t.node.replan_period_s);
     std::lock_guard<std::mutex> lk(mu_);
-    rejects_.reject(what, why);
+    tuned_ = std::make_unique<local_planner_node::TunedSettings>(std::move(t));
   }
 
   /// Posts a replan request. A request posted during a solve is served right after it; several
@@ -244,20 +271,28 @@ class LocalPlannerNode {
       pending_ = false;
       Snapshot snap;
       snap.why = pending_why_;
-      const uint64_t rejected = rejects_.count();
       const std::string wait_reason = takeSnapshot(&snap);
       if (!wait_reason.empty()) {
         if (wait_reason != "-") {
-          const uint64_t n = rejects_.count();
           lk.unlock();
-          status_.publish(timer_, rattle::NodeStatus::WARN, "waiting", wait_reason, n);
+          status_.publish(timer_, rattle::NodeStatus::WARN, "waiting", wait_reason);
           lk.lock();
         }
         continue;
       }
-      planner_.resetCancel();  // under mu_: a stop() from now on (it sets stop_ under mu_) cancels this solve
+      if (tuned_) {  // live tuning: a new planner with the new settings from this plan on
+        try {
+          planner_ = std::make_unique<LocalPlanner>(tuned_->planner, measurement_);
+          settings_ = tuned_->planner;
+          timer_.setDeadline(tuned_->node.replan_period_s);
+        } catch (const std::exception& e) {
+          rejects_.reject("live tuning", std::string("planner refused the settings: ") + e.what());
+        }
+        tuned_.reset();
+      }
+      planner_->resetCancel();  // under mu_: a stop() from now on (it sets stop_ under mu_) cancels this solve
       lk.unlock();
-      status_.publish(timer_, last_level_, "solving", snap.why, rejected);
+      status_.publish(timer_, last_level_, "solving", snap.why);
       const auto t0 = std::chrono::steady_clock::now();
       ReferenceTrajectory ref = snap.global->ref;
       if (!snap.global->has_attitude) {  // translational plan: hold the current attitude
@@ -279,7 +314,7 @@ class LocalPlannerNode {
       req.force_max_world = snap.force_max_world;
       LocalPlan plan;
       try {
-        plan = planner_.plan(req);
+        plan = planner_->plan(req);
       } catch (const std::exception& e) {  // never expected; the fallback below keeps the robot on the global plan
         plan = LocalPlan();
         plan.status = local_planner::PlanStatus::kFailedNoFeasible;
@@ -292,7 +327,6 @@ class LocalPlannerNode {
         cv_.wait_for(lk, std::chrono::duration<double>((slowdown_ - 1.0) * dt), [this] { return stop_; });
       }
       if (stop_ || !ros::ok()) return;  // shutting down: drop the result
-      const uint64_t n_rejected = rejects_.count();
       lk.unlock();
       const double compute_s = timer_.record(slowdown_ * dt);
       publish(plan, ref, req, *snap.global);
@@ -308,9 +342,34 @@ class LocalPlannerNode {
                  snap.force_max_world ? "tube status" : "no tube status: robot default");
       }
       last_level_ = ok ? rattle::NodeStatus::OK : rattle::NodeStatus::WARN;
-      status_.publish(timer_, last_level_, ok ? "planning" : "fallback", ok ? "" : toString(plan.status), n_rejected);
+      status_.setState(stateValues(plan, snap.why));
+      status_.publish(timer_, last_level_, ok ? "planning" : "fallback", ok ? "" : toString(plan.status));
       lk.lock();
     }
+  }
+
+  /// The component's own state for /diagnostics: solver status of the last plan, Gamma, weights off.
+  std::vector<std::pair<std::string, std::string>> stateValues(const LocalPlan& plan, const std::string& why) const {
+    char gamma[128];
+    std::snprintf(gamma, sizeof(gamma), "[%.3g, %.3g, %.3g, %.3g]", plan.gamma(0), plan.gamma(1), plan.gamma(2),
+                  plan.gamma(3));
+    static const char* kTheta[4] = {"m", "Ixx", "Iyy", "Izz"};
+    std::string off;
+    for (int i = 0; i < 4; ++i) {
+      if (plan.gamma(i) == 0.0) off += std::string(off.empty() ? "" : ", ") + kTheta[i];
+    }
+    const auto mode = settings_.weighting.mode;
+    return {{"last plan", std::to_string(plan_id_) + " (" + why + ")"},
+            {"solver status", toString(plan.status)},
+            {"solver message", plan.message},
+            {"iterations", std::to_string(plan.iterations)},
+            {"solve time (ms)", std::to_string(1e3 * plan.solve_time_s)},
+            {"Gamma", gamma},
+            {"weights off", off.empty() ? "none" : off},
+            {"weighting", mode == local_planner::CovarWeightSettings::Mode::kNone      ? "none"
+                          : mode == local_planner::CovarWeightSettings::Mode::kFixed ? "fixed"
+                                                                                      : "covariance"},
+            {"replan period (s)", std::to_string(replan_period_s_.load())}};
   }
 
   /// Copies the newest inputs into *s (mu_ held). Returns "" when a solve can start, "-" when
@@ -414,12 +473,14 @@ class LocalPlannerNode {
     return arr;
   }
 
-  // Fixed after construction (in this order: the initialisers use the earlier members).
+  // Fixed after construction (in this order: the initialisers use the earlier members), except
+  // what live tuning changes: replan_period_s_ (spin thread) and settings_ (worker, under mu_).
   model::Scenario scenario_;
+  local_planner_node::Tuning tuning_;  ///< spin thread (reconfigure callback) after construction
   LocalPlannerSettings settings_;
   model::MeasurementModel measurement_;
   double tube_status_timeout_s_{1.0};
-  double replan_period_s_{12.0};
+  std::atomic<double> replan_period_s_{12.0};
   double max_state_age_s_{1.0};
   double slowdown_{1.0};
   std::string world_frame_;
@@ -427,9 +488,11 @@ class LocalPlannerNode {
   ros::Subscriber global_sub_, estimate_sub_, odom_sub_, obstacles_sub_, tube_sub_;
   ros::Timer replan_timer_;
 
-  // Worker thread only (and the constructor, before the worker starts).
-  LocalPlanner planner_;
+  // Worker thread only (and the constructor, before the worker starts); replaced under mu_.
+  std::unique_ptr<LocalPlanner> planner_;
   msgs::StatusPublisher status_;
+  boost::recursive_mutex reconfigure_mutex_;
+  dynamic_reconfigure::Server<rattle::LocalPlannerConfig> reconfigure_;
   model::LoopTimer timer_;
   uint8_t last_level_{rattle::NodeStatus::OK};
   uint32_t plan_id_{0};
@@ -440,7 +503,8 @@ class LocalPlannerNode {
   bool stop_{false};
   bool pending_{false};
   std::string pending_why_;
-  msgs::RejectCounter rejects_;
+  msgs::RejectCounter rejects_;  ///< thread-safe itself
+  std::unique_ptr<local_planner_node::TunedSettings> tuned_;  ///< validated live tuning for the next plan
   model::World world_;
   model::Vec3 tube_extent_world_{model::Vec3::Zero()};
   model::State state_{model::State::Zero()};

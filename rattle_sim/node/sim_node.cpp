@@ -47,7 +47,7 @@ class SimNode {
         obstacles_(scenario_),
         pacer_(config_.real_time_factor, config_.max_lag_s),
         timer_(config_.real_time_factor > 0.0 ? sim_.period() / config_.real_time_factor : 0.0),
-        status_(nh, "sim") {
+        status_(nh, "sim", rejects_) {
     clock_pub_ = nh.advertise<rosgraph_msgs::Clock>("/clock", 10);
     odom_pub_ = nh.advertise<nav_msgs::Odometry>(names::kOdom, kSensorQueue);
     imu_pub_ = nh.advertise<sensor_msgs::Imu>(names::kImu, kSensorQueue);
@@ -207,7 +207,16 @@ class SimNode {
       reason = "cannot keep the requested real-time factor (" + std::to_string(pacer_.resyncs()) + " re-syncs)";
       reported_resyncs_ = pacer_.resyncs();
     }
-    status_.publish(timer_, level, text, reason, rejects_.count());
+    char rtf[32];
+    std::snprintf(rtf, sizeof(rtf), "%.2f", achieved_rtf_);
+    status_.setState({{"real-time factor", rtf},
+                      {"real-time factor target", target},
+                      {"sim time (s)", std::to_string(t)},
+                      {"wrench command", gate_.fresh(t) ? "fresh" : "stale: zero wrench"},
+                      {"pacer re-syncs", std::to_string(pacer_.resyncs())},
+                      {"obstacles", std::to_string(obstacles_.obstacles().size())},
+                      {"timed insertions pending", std::to_string(obstacles_.pending())}});
+    status_.publish(timer_, level, text, reason);
   }
 
   model::Scenario scenario_;

@@ -1,6 +1,13 @@
 // rattle_tube_mpc_node: runs the tube MPC at 1/dt, holds and publishes the wrench at the GNC rate.
 // Wiring only: parameters, messages, timers, then calls into rattle::tube_mpc.
+// Single-threaded (ros::spin). Live tuning (dynamic_reconfigure) of the MPC's and the LQR's weights
+// and the attitude gains is validated at once and applied at the start of the next MPC step (a new
+// tube for the new K, from the last estimate), never during one.
+#include <boost/thread/recursive_mutex.hpp>
+#include <dynamic_reconfigure/server.h>
 #include <geometry_msgs/WrenchStamped.h>
+#include <rattle/TubeMpcConfig.h>
+#include <yaml-cpp/yaml.h>
 #include <nav_msgs/Odometry.h>
 #include <rattle/ParameterEstimate.h>
 #include <rattle/Trajectory.h>
@@ -9,6 +16,7 @@
 #include <visualization_msgs/MarkerArray.h>
 
 #include <cmath>
+#include <cstdio>
 #include <memory>
 
 #include "rattle/mission/glue.h"
@@ -31,11 +39,15 @@ namespace tmpc = tube_mpc;
 
 class TubeMpcNode {
  public:
-  TubeMpcNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), node_status_(nh, "tube_mpc") {
-    const std::string settings_file = msgs::requireStringParam(pnh, "settings");
+  TubeMpcNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
+      : nh_(nh), node_status_(nh, "tube_mpc", rejects_), reconfigure_(reconfigure_mutex_, pnh) {
+    settings_file_ = msgs::requireStringParam(pnh, "settings");
     const std::string scenario_file = msgs::requireStringParam(pnh, "scenario");
-    settings_ = msgs::loadOrDie<tmpc::TubeMpcSettings>("rattle_tube_mpc_node",
-                                                       [&] { return tmpc::TubeMpcSettings::load(settings_file); });
+    settings_ = msgs::loadOrDie<tmpc::TubeMpcSettings>("rattle_tube_mpc_node", [&] {
+      const model::ConfigNode root = model::ConfigNode::loadFile(settings_file_);
+      settings_yaml_ = root.raw();
+      return tmpc::TubeMpcSettings::fromConfig(root);
+    });
     scenario_ =
         msgs::loadOrDie<model::Scenario>("rattle_tube_mpc_node", [&] { return model::Scenario::load(scenario_file); });
     world_frame_ = scenario_.world.frame_id;
@@ -49,7 +61,9 @@ class TubeMpcNode {
     selector_.setHold(scenario_.start.position_world, scenario_.start.world_q_body);
 
     // Until the estimator speaks, the tube is built from the scenario's prior.
-    mpc_->offerEstimate(ros::Time::now().toSec(), scenario_.prior.theta0(0), scenario_.prior.variance0(0));
+    mass_hat_ = scenario_.prior.theta0(0);
+    mass_variance_ = scenario_.prior.variance0(0);
+    mpc_->offerEstimate(ros::Time::now().toSec(), mass_hat_, mass_variance_);
     reportTubeUpdate();
 
     wrench_pub_ = nh_.advertise<geometry_msgs::WrenchStamped>(names::kWrenchCmd, 10);
@@ -65,9 +79,74 @@ class TubeMpcNode {
     mpc_timer_ = nh_.createTimer(ros::Duration(settings_.dt_s), &TubeMpcNode::onMpcTimer, this);
     wrench_timer_ = nh_.createTimer(ros::Duration(1.0 / settings_.wrench_rate_hz), &TubeMpcNode::onWrenchTimer, this);
     ROS_INFO("rattle_tube_mpc_node: %s", settings_.summary().c_str());
+    {
+      const rattle::TubeMpcConfig c = toConfig(settings_);
+      boost::recursive_mutex::scoped_lock lk(reconfigure_mutex_);
+      reconfigure_.updateConfig(c);  // the server starts from the settings file's values
+    }
+    reconfigure_.setCallback([this](rattle::TubeMpcConfig& c, uint32_t) { onReconfigure(c); });
   }
 
  private:
+  static rattle::TubeMpcConfig toConfig(const tmpc::TubeMpcSettings& s) {
+    rattle::TubeMpcConfig c;
+    c.q_position = s.q_position;
+    c.q_velocity = s.q_velocity;
+    c.r_force = s.r_force;
+    c.p_position = s.p_position;
+    c.p_velocity = s.p_velocity;
+    c.lqr_q_position = s.lqr_q_position;
+    c.lqr_q_velocity = s.lqr_q_velocity;
+    c.lqr_r_force = s.lqr_r_force;
+    c.attitude_natural_frequency = s.attitude_natural_frequency_radps;
+    c.attitude_damping_ratio = s.attitude_damping_ratio;
+    c.torque_norm_max = s.torque_norm_max_Nm;
+    return c;
+  }
+
+  // Validated by the settings loader on the file with the new values in place (the same checks);
+  // a refused change is logged and counted as a rejected input, and the old values stay.
+  void onReconfigure(rattle::TubeMpcConfig& c) {
+    YAML::Node y = YAML::Clone(settings_yaml_);
+    y["nominal_weights"]["position"] = c.q_position;
+    y["nominal_weights"]["velocity"] = c.q_velocity;
+    y["nominal_weights"]["force"] = c.r_force;
+    y["nominal_weights"]["terminal_position"] = c.p_position;
+    y["nominal_weights"]["terminal_velocity"] = c.p_velocity;
+    y["ancillary_lqr"]["position"] = c.lqr_q_position;
+    y["ancillary_lqr"]["velocity"] = c.lqr_q_velocity;
+    y["ancillary_lqr"]["force"] = c.lqr_r_force;
+    y["attitude_control"]["natural_frequency"] = c.attitude_natural_frequency;
+    y["attitude_control"]["damping_ratio"] = c.attitude_damping_ratio;
+    y["attitude_control"]["torque_norm_max"] = c.torque_norm_max;
+    try {
+      tuned_ = std::make_unique<tmpc::TubeMpcSettings>(
+          tmpc::TubeMpcSettings::fromConfig(model::ConfigNode(y, "live tuning of " + settings_file_)));
+    } catch (const std::exception& e) {
+      rejects_.reject("live tuning", std::string(e.what()) + "; the previous values stay");
+      c = toConfig(tuned_ ? *tuned_ : settings_);
+      return;
+    }
+    ROS_INFO("rattle_tube_mpc_node: live tuning: %s (from the next step)", tuned_->summary().c_str());
+  }
+
+  /// Start of an MPC step: a validated live-tuned change replaces the controller (a new tube for
+  /// the new K from the last estimate) and the attitude gains.
+  void applyTuning() {
+    if (!tuned_) return;
+    try {
+      auto mpc = std::make_unique<tmpc::TubeMpc>(*tuned_, tmpc::worldForceLimit(*tuned_, limits_.force_max_body));
+      mpc->offerEstimate(ros::Time::now().toSec(), mass_hat_, mass_variance_);
+      mpc_ = std::move(mpc);
+      settings_ = *tuned_;
+      attitude_gains_ = tmpc::attitudeGains(settings_);
+      reportTubeUpdate();
+    } catch (const std::exception& e) {
+      rejects_.reject("live tuning", std::string("controller refused the settings: ") + e.what());
+    }
+    tuned_.reset();
+  }
+
   void onOdom(const nav_msgs::Odometry& m) {
     if (!msgs::allFinite(m)) return invalidOdom("non-finite value");
     if (!m.header.frame_id.empty() && m.header.frame_id != world_frame_) {
@@ -95,6 +174,8 @@ class TubeMpcNode {
       rejects_.reject("estimate", "non-finite, non-positive mass or negative variance");
       return;
     }
+    mass_hat_ = m.mass;
+    mass_variance_ = m.covariance[0];
     mpc_->offerEstimate(ros::Time::now().toSec(), m.mass, m.covariance[0]);
     reportTubeUpdate();
     const Vec3 inertia(m.inertia[0], m.inertia[1], m.inertia[2]);
@@ -143,6 +224,7 @@ class TubeMpcNode {
   }
 
   void onMpcTimer(const ros::TimerEvent&) {
+    applyTuning();
     timer_.start();
     const ros::Time now = ros::Time::now();
     const double t = now.toSec();
@@ -209,7 +291,17 @@ class TubeMpcNode {
     st.recentre_count = mpc_->recentreCount();
     st.solve_ms = 1e3 * timer_.stop();
     tube_pub_.publish(st);
-    node_status_.publish(timer_, level, st.mode, st.reason, rejects_.count());
+    char coverage[96];
+    std::snprintf(coverage, sizeof(coverage), "%.3g of %.3g sigma (mass >= %.4g kg)", st.coverage_sigma,
+                  settings_.sigma_multiplier, st.mass_low);
+    node_status_.setState({{"tube status", tubeStatusName(st.status)},
+                           {"mode", st.mode},
+                           {"tube coverage", mpc_->hasModel() ? coverage : "no tube"},
+                           {"tube updates", std::to_string(st.tube_updates)},
+                           {"recentres", std::to_string(st.recentre_count)},
+                           {"QP iterations", std::to_string(st.qp_iterations)},
+                           {"mass estimate (kg)", std::to_string(mass_hat_)}});
+    node_status_.publish(timer_, level, st.mode, st.reason);
   }
 
   void onWrenchTimer(const ros::TimerEvent&) {
@@ -238,8 +330,28 @@ class TubeMpcNode {
     wrench_pub_.publish(msgs::toWrenchMsg(u, now, names::kBodyFrame));
   }
 
+  static const char* tubeStatusName(uint8_t s) {
+    switch (s) {
+      case rattle::TubeStatus::OK:
+        return "ok";
+      case rattle::TubeStatus::REDUCED_COVERAGE:
+        return "reduced coverage";
+      case rattle::TubeStatus::NO_TUBE:
+        return "no tube";
+      case rattle::TubeStatus::INVALID_INPUT:
+        return "invalid input";
+      case rattle::TubeStatus::QP_NOT_OPTIMAL:
+        return "QP not optimal";
+    }
+    return "unknown";
+  }
+
   ros::NodeHandle nh_;
   tmpc::TubeMpcSettings settings_;
+  std::string settings_file_;
+  YAML::Node settings_yaml_;  ///< the settings file as parsed at start-up (live tuning patches a copy)
+  std::unique_ptr<tmpc::TubeMpcSettings> tuned_;  ///< validated, for the next step
+  double mass_hat_{1.0}, mass_variance_{0.0};     ///< last accepted mass estimate (a new tube starts from it)
   model::Scenario scenario_;
   std::unique_ptr<tmpc::TubeMpc> mpc_;
   tmpc::AttitudeControlGains attitude_gains_;
@@ -264,6 +376,8 @@ class TubeMpcNode {
   msgs::StatusPublisher node_status_;
   msgs::RejectCounter rejects_;
   model::LoopTimer timer_;
+  boost::recursive_mutex reconfigure_mutex_;
+  dynamic_reconfigure::Server<rattle::TubeMpcConfig> reconfigure_;
 };
 
 }  // namespace

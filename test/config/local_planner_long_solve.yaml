@@ -39,3 +39,7 @@ solver:
   exact_hessian: true         # false: limited-memory quasi-Newton (comparison only)
   warm_start: true
   print_level: 0
+node:
+  replan_period: 100.0        # s: no periodic replan during the test (only the ones it triggers)
+  max_state_age: 1.0
+  tube_status_timeout: 1.0
