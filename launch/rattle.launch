@@ -32,5 +32,12 @@
     <arg name="slowdown" value="$(arg slowdown)"/>
   </include>
 
+  <!-- /diagnostics of every node, grouped per component on /diagnostics_agg -->
+  <include file="$(find rattle)/launch/diagnostics.launch"/>
+
+  <!-- the estimate, its 1 sigma and the truth, Gamma and the weights off, the tube's Z: text markers for rviz -->
+  <node if="$(arg rviz)" pkg="rattle" type="estimate_display.py" name="estimate_display">
+    <param name="scenario" value="$(arg scenario)"/>
+  </node>
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find rattle)/config/rattle.rviz"/>
 </launch>
