@@ -120,7 +120,11 @@ class LocalPlannerNode {
       boost::recursive_mutex::scoped_lock lk(reconfigure_mutex_);
       reconfigure_.updateConfig(c);
     }
-    reconfigure_.setCallback([this](rattle::LocalPlannerConfig& c, uint32_t) { onReconfigure(c); });
+    // setCallback calls back at once with the file's values: nothing to change then.
+    reconfigure_.setCallback([this](rattle::LocalPlannerConfig& c, uint32_t) {
+      if (reconfigure_started_) onReconfigure(c);
+      reconfigure_started_ = true;
+    });
     worker_ = std::thread(&LocalPlannerNode::workerLoop, this);
     global_sub_ = nh.subscribe(names::kGlobalPlan, 2, &LocalPlannerNode::onGlobalPlan, this);
     estimate_sub_ = nh.subscribe(names::kEstimate, 5, &LocalPlannerNode::onEstimate, this);
@@ -493,6 +497,7 @@ class LocalPlannerNode {
   msgs::StatusPublisher status_;
   boost::recursive_mutex reconfigure_mutex_;
   dynamic_reconfigure::Server<rattle::LocalPlannerConfig> reconfigure_;
+  bool reconfigure_started_{false};  ///< spin thread
   model::LoopTimer timer_;
   uint8_t last_level_{rattle::NodeStatus::OK};
   uint32_t plan_id_{0};

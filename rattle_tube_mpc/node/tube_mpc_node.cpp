@@ -84,7 +84,11 @@ class TubeMpcNode {
       boost::recursive_mutex::scoped_lock lk(reconfigure_mutex_);
       reconfigure_.updateConfig(c);  // the server starts from the settings file's values
     }
-    reconfigure_.setCallback([this](rattle::TubeMpcConfig& c, uint32_t) { onReconfigure(c); });
+    // setCallback calls back at once with the file's values: nothing to change then.
+    reconfigure_.setCallback([this](rattle::TubeMpcConfig& c, uint32_t) {
+      if (reconfigure_started_) onReconfigure(c);
+      reconfigure_started_ = true;
+    });
   }
 
  private:
@@ -378,6 +382,7 @@ class TubeMpcNode {
   model::LoopTimer timer_;
   boost::recursive_mutex reconfigure_mutex_;
   dynamic_reconfigure::Server<rattle::TubeMpcConfig> reconfigure_;
+  bool reconfigure_started_{false};
 };
 
 }  // namespace
