@@ -2,7 +2,7 @@
 """rviz display of what RATTLE learns: the estimate theta = [m, Ixx, Iyy, Izz] with 1 sigma and, in
 simulation, the truth; the current Gamma of the local planner and which of its weights are off; the
 tube's Z half-widths around the nominal state. Publishes text markers (visualization_msgs/MarkerArray)
-on rattle/estimate_markers, anchored beside the robot, at 2 Hz.
+on rattle/estimate_markers at 2 Hz, above the scenario's planning volume (or above the robot).
 
 Parameters: ~scenario (its truth block, else the robot file's inertial block, is the truth shown;
 empty: no truth), ~rate (Hz, default 2)."""
@@ -21,12 +21,27 @@ NAMES = ("m", "Ixx", "Iyy", "Izz")
 UNITS = ("kg", "kg m^2", "kg m^2", "kg m^2")
 
 
-def load_truth(scenario_file):
-    """[m, Ixx, Iyy, Izz] of the simulated robot, or None."""
+def load_scenario(scenario_file):
     if not scenario_file:
         return None
     with open(scenario_file) as f:
-        sc = yaml.safe_load(f)
+        return yaml.safe_load(f)
+
+
+def text_anchor(sc):
+    """Beyond the planning volume's far +x side at its top (world frame): above the scene in the
+    view of config/rattle.rviz. None without bounds."""
+    try:
+        lo, hi = sc["world"]["bounds"]["min"], sc["world"]["bounds"]["max"]
+        return (hi[0] + 0.6, 0.5 * (lo[1] + hi[1]), hi[2])
+    except (KeyError, TypeError, IndexError):
+        return None
+
+
+def load_truth(scenario_file, sc):
+    """[m, Ixx, Iyy, Izz] of the simulated robot, or None."""
+    if sc is None:
+        return None
     block = sc.get("truth")
     if block is None:
         robot_file = os.path.join(os.path.dirname(scenario_file), sc["robot_file"])
@@ -46,7 +61,7 @@ def estimate_lines(est, truth):
         if truth is not None:
             err = values[i] - truth[i]
             ok = abs(err) <= sigma
-            s += "  (true %.4g, error %+.1f %%, %.1f sigma)" % (truth[i], 100.0 * err / truth[i],
+            s += " | true %.4g (%+.1f %%, %.1f sigma)" % (truth[i], 100.0 * err / truth[i],
                                                                 abs(err) / sigma if sigma > 0 else float("inf"))
         lines.append(s)
         within.append(ok)
@@ -60,13 +75,16 @@ def gamma_line(info):
 
 def tube_line(st):
     z = st.z_position
-    return "tube Z half-widths: position [%.1f %.1f %.1f] mm, velocity [%.2f %.2f %.2f] mm/s" % (
+    return "tube Z half-widths: r [%.1f %.1f %.1f] mm, v [%.2f %.2f %.2f] mm/s" % (
         1e3 * z[0], 1e3 * z[1], 1e3 * z[2], 1e3 * st.z_velocity[0], 1e3 * st.z_velocity[1], 1e3 * st.z_velocity[2])
 
 
 class EstimateDisplay:
     def __init__(self):
-        self.truth = load_truth(rospy.get_param("~scenario", ""))
+        scenario_file = rospy.get_param("~scenario", "")
+        sc = load_scenario(scenario_file)
+        self.truth = load_truth(scenario_file, sc)
+        self.anchor = text_anchor(sc) if sc else None
         self.lock = threading.Lock()
         self.est = self.info = self.tube = self.pose = None
         self.frame = "world"
@@ -97,8 +115,11 @@ class EstimateDisplay:
         m.type = Marker.TEXT_VIEW_FACING
         m.action = Marker.ADD
         m.pose.orientation.w = 1.0
-        m.pose.position = Point(self.pose.x, self.pose.y, self.pose.z + z)
-        m.scale.z = 0.045
+        if self.anchor is not None:
+            m.pose.position = Point(self.anchor[0], self.anchor[1], self.anchor[2] + z)
+        else:
+            m.pose.position = Point(self.pose.x, self.pose.y, self.pose.z + 0.6 + z)
+        m.scale.z = 0.05
         m.color.r, m.color.g, m.color.b = color
         m.color.a = 1.0
         m.text = text
@@ -109,16 +130,13 @@ class EstimateDisplay:
             if self.pose is None or self.est is None:
                 return
             lines, within = estimate_lines(self.est, self.truth)
-            arr = MarkerArray()
-            top = 0.55
-            arr.markers.append(self._text(0, "RATTLE estimate" + (" (truth: simulation)" if self.truth else ""),
-                                          top, (1.0, 1.0, 1.0)))
-            for i, (s, ok) in enumerate(zip(lines, within)):
-                arr.markers.append(self._text(1 + i, s, top - 0.06 * (i + 1), (0.3, 1.0, 0.3) if ok else (1.0, 0.6, 0.2)))
             g = gamma_line(self.info) if self.info is not None else "Gamma: no local plan yet"
-            arr.markers.append(self._text(5, g, top - 0.06 * 5, (0.4, 0.8, 1.0)))
             t = tube_line(self.tube) if self.tube is not None else "tube: no status yet"
-            arr.markers.append(self._text(6, t, top - 0.06 * 6, (1.0, 0.6, 0.0)))
+            title = "RATTLE estimate theta +- 1 sigma" + (" (truth: simulation)" if self.truth else "")
+            # One multi-line text: the lines keep their spacing from any view direction.
+            color = (0.3, 1.0, 0.3) if all(within) else (1.0, 0.7, 0.2)
+            arr = MarkerArray()
+            arr.markers.append(self._text(0, "\n".join([title] + lines + [g, t]), 0.0, color))
         self.pub.publish(arr)
 
 
