@@ -7,3 +7,4 @@ target_include_directories(rattle_node_common PUBLIC
 target_link_libraries(rattle_node_common PUBLIC rattle_model ${catkin_LIBRARIES})
 
 rattle_add_gtest(rattle_msgs_conversions_test SOURCES test/test_conversions.cpp test/test_trajectory_msg.cpp DEPS rattle_node_common)
+rattle_add_gtest(rattle_msgs_node_support_test SOURCES test/test_node_support.cpp DEPS rattle_node_common)
