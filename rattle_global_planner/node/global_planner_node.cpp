@@ -90,7 +90,11 @@ class GlobalPlannerNode {
       boost::recursive_mutex::scoped_lock lk(reconfigure_mutex_);
       reconfigure_.updateConfig(c);  // the server starts from the settings file's values
     }
-    reconfigure_.setCallback([this](rattle::GlobalPlannerConfig& c, uint32_t) { onReconfigure(c); });
+    // setCallback calls back at once with the file's values: nothing to change then.
+    reconfigure_.setCallback([this](rattle::GlobalPlannerConfig& c, uint32_t) {
+      if (reconfigure_started_) onReconfigure(c);
+      reconfigure_started_ = true;
+    });
   }
 
  private:
@@ -300,6 +304,7 @@ class GlobalPlannerNode {
   msgs::RejectCounter rejects_;
   boost::recursive_mutex reconfigure_mutex_;
   dynamic_reconfigure::Server<rattle::GlobalPlannerConfig> reconfigure_;
+  bool reconfigure_started_{false};
   std::string settings_file_;
   YAML::Node settings_yaml_;  ///< the settings file as parsed at start-up (live tuning patches a copy)
   ros::Publisher plan_pub_, marker_pub_;
