@@ -119,7 +119,7 @@ class EstimateDisplay:
             m.pose.position = Point(self.anchor[0], self.anchor[1], self.anchor[2] + z)
         else:
             m.pose.position = Point(self.pose.x, self.pose.y, self.pose.z + 0.6 + z)
-        m.scale.z = 0.05
+        m.scale.z = 0.075
         m.color.r, m.color.g, m.color.b = color
         m.color.a = 1.0
         m.text = text
