@@ -26,11 +26,13 @@ EstimatorNode::EstimatorNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
       // Only for the consistency report on /diagnostics (never used by the filter).
       truth_ = sc.robot.params.theta();
       have_truth_ = true;
+      world_frame_ = sc.world.frame_id;
     }
     return s;
   });
-  pnh.param<std::string>("world_frame", world_frame_, names::kWorldFrame);
-  pnh.param<std::string>("body_frame", body_frame_, names::kBodyFrame);
+  // Frames: the scenario's world frame (the graph's default without one) and the graph's body frame.
+  if (world_frame_.empty()) world_frame_ = names::kWorldFrame;
+  body_frame_ = names::kBodyFrame;
   est_ = std::make_unique<Estimator>(settings_);
   ROS_INFO("%s: %s (prior and noise from %s)", node.c_str(), settings_.summary().c_str(),
            scenario_file.empty() ? settings_file.c_str() : scenario_file.c_str());
