@@ -161,8 +161,11 @@ void EstimatorNode::reportState(const EstimateSnapshot& s) {
     push(&nees_window_, nees<4>(e, s.covariance), kWindow);
     const double n = static_cast<double>(nees_window_.size());
     v.emplace_back("NEES window mean (vs simulated truth, 4 dof)", num(mean(nees_window_)));
-    v.emplace_back("NEES window 95% band of the mean (independent samples)",
-                   "[" + num(chiSquareQuantile(0.025, 4.0 * n) / n) + ", " + num(chiSquareQuantile(0.975, 4.0 * n) / n) + "]");
+    if (nees_band_n_ != nees_window_.size()) {  // the window is full after kWindow samples: computed once then
+      nees_band_n_ = nees_window_.size();
+      nees_band_ = "[" + num(chiSquareQuantile(0.025, 4.0 * n) / n) + ", " + num(chiSquareQuantile(0.975, 4.0 * n) / n) + "]";
+    }
+    v.emplace_back("NEES window 95% band of the mean (independent samples)", nees_band_);
     v.emplace_back("NEES window samples", std::to_string(nees_window_.size()));
   }
   status_->setState(std::move(v));

@@ -48,6 +48,8 @@ class EstimatorNode {
   model::Theta truth_{model::Theta::Zero()};
   static constexpr size_t kWindow = 50;  ///< samples (at publish_rate) in the NIS / NEES windows
   std::deque<double> nees_window_, odom_nis_window_, imu_nis_window_;
+  size_t nees_band_n_{0};
+  std::string nees_band_;
   model::LoopTimer loop_timer_;
   ros::Time last_now_;
   uint64_t clock_resets_{0};
