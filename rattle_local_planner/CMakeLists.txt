@@ -17,3 +17,10 @@ rattle_add_gtest(rattle_local_planner_test
 # measurement model (nodes may use any component).
 rattle_add_node(rattle_local_planner_node SOURCES node/local_planner_node.cpp node/local_planner_tuning.cpp
   DEPS rattle_local_planner rattle_estimator rattle_mission)
+
+# The node's settings and live tuning (node/local_planner_tuning.cpp), without a roscore.
+if(NOT RATTLE_CORES_ONLY)
+  rattle_add_gtest(rattle_local_planner_node_tuning_test
+    SOURCES test/test_node_tuning.cpp node/local_planner_tuning.cpp
+    DEPS rattle_local_planner rattle_node_common)
+endif()
