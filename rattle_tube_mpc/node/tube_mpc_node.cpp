@@ -43,13 +43,16 @@ class TubeMpcNode {
       : nh_(nh), node_status_(nh, "tube_mpc", rejects_), reconfigure_(reconfigure_mutex_, pnh) {
     settings_file_ = msgs::requireStringParam(pnh, "settings");
     const std::string scenario_file = msgs::requireStringParam(pnh, "scenario");
+    scenario_ =
+        msgs::loadOrDie<model::Scenario>("rattle_tube_mpc_node", [&] { return model::Scenario::load(scenario_file); });
+    // The robot's limits (and the check of the torque cap against them) as the in-process runner applies them.
     settings_ = msgs::loadOrDie<tmpc::TubeMpcSettings>("rattle_tube_mpc_node", [&] {
       const model::ConfigNode root = model::ConfigNode::loadFile(settings_file_);
       settings_yaml_ = root.raw();
-      return tmpc::TubeMpcSettings::fromConfig(root);
+      tmpc::TubeMpcSettings s = tmpc::TubeMpcSettings::fromConfig(root);
+      s.applyScenario(scenario_);
+      return s;
     });
-    scenario_ =
-        msgs::loadOrDie<model::Scenario>("rattle_tube_mpc_node", [&] { return model::Scenario::load(scenario_file); });
     world_frame_ = scenario_.world.frame_id;
     limits_.force_max_body = scenario_.robot.planning_force_max;
     limits_.torque_max_body = scenario_.robot.planning_torque_max;
@@ -124,8 +127,10 @@ class TubeMpcNode {
     y["attitude_control"]["damping_ratio"] = c.attitude_damping_ratio;
     y["attitude_control"]["torque_norm_max"] = c.torque_norm_max;
     try {
-      tuned_ = std::make_unique<tmpc::TubeMpcSettings>(
+      auto s = std::make_unique<tmpc::TubeMpcSettings>(
           tmpc::TubeMpcSettings::fromConfig(model::ConfigNode(y, "live tuning of " + settings_file_)));
+      s->applyScenario(scenario_);
+      tuned_ = std::move(s);
     } catch (const std::exception& e) {
       rejects_.reject("live tuning", std::string(e.what()) + "; the previous values stay");
       c = toConfig(tuned_ ? *tuned_ : settings_);
