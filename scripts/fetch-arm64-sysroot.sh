@@ -28,10 +28,12 @@ fi
 
 command -v apt-get >/dev/null && command -v dpkg-deb >/dev/null ||
   fail "apt-get and dpkg-deb are needed (Debian 12 host)"
+if [ "$(id -u)" -eq 0 ]; then SUDO=""; else SUDO="sudo"; fi
+# apt must see the arm64 package lists (this installs nothing arm64): enable the architecture once.
 if ! dpkg --print-foreign-architectures | grep -qx arm64; then
-  fail "the arm64 architecture is not enabled for apt; run once:
-    sudo dpkg --add-architecture arm64 && sudo apt-get update
-(this only lets apt see arm64 package lists; nothing arm64 gets installed)"
+  echo "[sysroot] enabling the arm64 apt architecture (dpkg --add-architecture arm64; apt-get update)"
+  $SUDO dpkg --add-architecture arm64 || fail "dpkg --add-architecture arm64 failed"
+  $SUDO apt-get update -qq || fail "apt-get update failed after adding the arm64 architecture"
 fi
 
 # "name" -> name:arm64, "name:all" -> name (architecture-independent package).
@@ -47,6 +49,13 @@ missing=()
 for p in "${pkgs[@]}"; do
   apt-cache show "$p" >/dev/null 2>&1 || missing+=("$p")
 done
+if [ ${#missing[@]} -ne 0 ]; then
+  # Architecture enabled earlier but the lists were never refreshed: refresh once and look again.
+  $SUDO apt-get update -qq || true
+  still=()
+  for p in "${missing[@]}"; do apt-cache show "$p" >/dev/null 2>&1 || still+=("$p"); done
+  missing=("${still[@]+"${still[@]}"}")
+fi
 if [ ${#missing[@]} -ne 0 ]; then
   fail "apt does not know these packages: ${missing[*]}
 Refresh the package lists (sudo apt-get update) or fix $list."

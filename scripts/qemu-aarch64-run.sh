@@ -18,5 +18,7 @@ lib="$sysroot/usr/lib/aarch64-linux-gnu"
 export QEMU_LD_PREFIX="$toolchain_libs"
 # Guest's library path (qemu passes the environment through; host programs are not affected
 # because qemu-aarch64-static is static).
-export LD_LIBRARY_PATH="$lib:$lib/blas:$lib/lapack:$sysroot/usr/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+# Debian 12 still ships some libraries under /lib/<triplet> (zlib1g: /lib/aarch64-linux-gnu/libz.so.1),
+# which on a machine without arm64 packages exist only in the sysroot's /lib.
+export LD_LIBRARY_PATH="$lib:$lib/blas:$lib/lapack:$sysroot/lib/aarch64-linux-gnu:$sysroot/usr/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
 exec "$qemu" "$@"
