@@ -11,13 +11,18 @@ SEEDS ?= 1
 WEIGHTING ?=
 OUT ?= $(ROOT)/results/mission
 
-.PHONY: deps build demo test bench mission rviz cores cores-arm64 test-cores-arm64 bench-cores-arm64 clean
+.PHONY: deps build install demo test bench mission rviz cores cores-arm64 test-cores-arm64 bench-cores-arm64 \
+        nodes-arm64 smoke-arm64 package-arm64 cores-armhf clean
 
 deps:
 	@$(ROOT)/scripts/install-deps.sh
 
 build: deps
 	@$(ROOT)/scripts/build.sh
+
+# The catkin install space .ws/install (bin, lib, share/rattle with launch/ and config/, setup.bash).
+install: build
+	@$(ROOT)/scripts/build.sh install
 
 demo: build
 	@$(ROOT)/scripts/run-demo.sh "$(SCENARIO)" real_time_factor:=$(RTF)
@@ -45,9 +50,10 @@ cores: deps
 # against a private sysroot of Debian arm64 packages (.ws/sysroot-arm64; nothing arm64 is installed).
 # CORES_ARM64_JOBS parallel compile jobs (default 1).
 CORES_ARM64_JOBS ?= 1
+# The sysroot step enables the arm64 apt architecture (dpkg --add-architecture) when it is missing.
 cores-arm64:
 	@$(ROOT)/scripts/install-deps.sh $(ROOT)/scripts/apt-cross-packages.txt
-	@$(ROOT)/scripts/fetch-arm64-sysroot.sh
+	@$(ROOT)/scripts/fetch-sysroot.sh arm64
 	@cmake -S $(ROOT) -B $(ROOT)/.ws/cores-arm64 -DRATTLE_CORES_ONLY=ON -DCMAKE_BUILD_TYPE=Release \
 	  -DCMAKE_TOOLCHAIN_FILE=$(ROOT)/cmake/toolchain-aarch64.cmake
 	@cmake --build $(ROOT)/.ws/cores-arm64 -j$(CORES_ARM64_JOBS) -- --no-print-directory
@@ -59,6 +65,40 @@ test-cores-arm64: cores-arm64
 # The arm64 benchmarks under qemu (emulated timings) into results/bench-arm64.
 bench-cores-arm64: cores-arm64
 	@$(ROOT)/scripts/run-bench-arm64.sh
+
+# The whole catkin package (cores and the five nodes) cross-built for arm64 against the same sysroot
+# (ROS's arm64 dev packages extracted into it; the message code is generated on the host) and
+# installed into the catkin install space .ws/install-arm64.
+nodes-arm64:
+	@$(ROOT)/scripts/install-deps.sh $(ROOT)/scripts/apt-cross-packages.txt
+	@$(ROOT)/scripts/fetch-sysroot.sh arm64
+	@cmake -S $(ROOT) -B $(ROOT)/.ws/nodes-arm64 -DCMAKE_BUILD_TYPE=Release \
+	  -DCMAKE_TOOLCHAIN_FILE=$(ROOT)/cmake/toolchain-aarch64.cmake -DPYTHON_EXECUTABLE=/usr/bin/python3 \
+	  -DCATKIN_ENABLE_TESTING=OFF -DCATKIN_DEVEL_PREFIX=$(ROOT)/.ws/nodes-arm64/devel \
+	  -DCMAKE_INSTALL_PREFIX=$(ROOT)/.ws/install-arm64
+	@cmake --build $(ROOT)/.ws/nodes-arm64 -j$(CORES_ARM64_JOBS) --target install -- --no-print-directory
+
+# The arm64 node binaries under qemu against a roscore on this host: sim, estimator, tube MPC (and the
+# planners with SMOKE_NODES=all) for SMOKE_MISSION_S seconds of mission; last line PASS or FAIL.
+SMOKE_NODES ?= all
+SMOKE_MISSION_S ?= 20
+smoke-arm64: nodes-arm64
+	@$(ROOT)/scripts/smoke-arm64.sh "$(SMOKE_NODES)" "$(SMOKE_MISSION_S)"
+
+# A tarball of the arm64 install space: results/rattle-arm64.tar.gz (unpacks to rattle-arm64/).
+package-arm64: nodes-arm64
+	@mkdir -p $(ROOT)/results
+	@tar -C $(ROOT)/.ws --transform 's#^install-arm64#rattle-arm64#' -czf $(ROOT)/results/rattle-arm64.tar.gz install-arm64
+	@echo "[package-arm64] $(ROOT)/results/rattle-arm64.tar.gz ($$(du -h $(ROOT)/results/rattle-arm64.tar.gz | cut -f1))"
+
+# armhf (32-bit ARM, Astrobee's own architecture): the same cross-build of the cores into
+# .ws/cores-armhf against .ws/sysroot-armhf. See the README's deployment section for what it gives.
+cores-armhf:
+	@$(ROOT)/scripts/install-deps.sh $(ROOT)/scripts/apt-cross-armhf-packages.txt
+	@$(ROOT)/scripts/fetch-sysroot.sh armhf
+	@cmake -S $(ROOT) -B $(ROOT)/.ws/cores-armhf -DRATTLE_CORES_ONLY=ON -DCMAKE_BUILD_TYPE=Release \
+	  -DCMAKE_TOOLCHAIN_FILE=$(ROOT)/cmake/toolchain-armhf.cmake
+	@cmake --build $(ROOT)/.ws/cores-armhf -j$(CORES_ARM64_JOBS) -- --no-print-directory
 
 clean:
 	rm -rf $(ROOT)/.ws $(ROOT)/results
