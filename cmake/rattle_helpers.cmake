@@ -45,8 +45,20 @@ function(rattle_add_gtest target)
     find_package(GTest REQUIRED)
     add_executable(${target} ${A_SOURCES})
     target_link_libraries(${target} ${A_DEPS} GTest::gtest GTest::gtest_main Threads::Threads)
-    add_test(NAME ${target} COMMAND ${target} --gtest_output=xml:${CMAKE_BINARY_DIR}/test_results/${target}.xml)
-    set_tests_properties(${target} PROPERTIES ENVIRONMENT "RATTLE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    if(CMAKE_CROSSCOMPILING)
+      # Under qemu one gtest case runs 30-200x slower than natively and a whole program for tens of
+      # minutes (rattle_local_planner_test: about an hour): one ctest entry per gtest case, listed
+      # at test time through the emulator, so that the per-test timeout bounds one case and a slow
+      # program no longer loses every result it had not written yet.
+      include(GoogleTest)
+      gtest_discover_tests(${target}
+        DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 300 NO_PRETTY_VALUES
+        XML_OUTPUT_DIR ${CMAKE_BINARY_DIR}/test_results
+        PROPERTIES ENVIRONMENT "RATTLE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    else()
+      add_test(NAME ${target} COMMAND ${target} --gtest_output=xml:${CMAKE_BINARY_DIR}/test_results/${target}.xml)
+      set_tests_properties(${target} PROPERTIES ENVIRONMENT "RATTLE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    endif()
   elseif(CATKIN_ENABLE_TESTING)
     catkin_add_gtest(${target} ${A_SOURCES})
     if(TARGET ${target})

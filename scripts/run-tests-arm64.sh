@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs every gtest of the arm64 cross-build (.ws/cores-arm64, made by `make cores-arm64`) under
 # qemu-user through scripts/qemu-aarch64-run.sh; the last line is `N passed, M failed` as for
-# `make test`. Wall times are those of the emulation, not of an ARM computer.
+# `make test`. Wall times are those of the emulation, not of an ARM computer. The cross-build registers
+# one ctest entry per gtest case (cmake/rattle_helpers.cmake), so the timeout bounds one case.
 set -uo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="${RATTLE_ARM64_BUILD:-$root/.ws/cores-arm64}"
@@ -15,7 +16,7 @@ rm -rf "$results"
 mkdir -p "$results"
 start=$(date +%s)
 echo "[test-arm64] running the core gtests under qemu-aarch64 (emulated timings)"
-ctest --test-dir "$build" --timeout "${RATTLE_ARM64_TEST_TIMEOUT:-900}" --output-on-failure 2>&1 |
+ctest --test-dir "$build" --timeout "${RATTLE_ARM64_TEST_TIMEOUT:-900}" -j "${RATTLE_ARM64_TEST_JOBS:-1}" --output-on-failure 2>&1 |
   tee "$build/test.log" | grep --line-buffered -E '^ *[0-9]+/[0-9]+ Test|tests passed|tests failed'
 # A test that crashed or timed out leaves no XML: count it as a failure.
 extra=0
