@@ -212,7 +212,7 @@ std::vector<PlanOutcome> fly(unsigned int seed, const model::Theta& gamma, int p
   const model::Scenario& sc = loop.scenario();
   local_planner::LocalPlannerSettings ls =
       local_planner::LocalPlannerSettings::load(kRoot + "/config/local_planner.yaml", sc.robot);
-  ls.wall_time_budget_s = 120.0;  // the outcome must not depend on this machine's load
+  ls.wall_time_budget_s = 1e6;  // the outcome must not depend on this machine's load (or emulation's)
   local_planner::LocalPlanner lp(ls, loop.settings().measurementModel());
   std::vector<PlanOutcome> out;
   loop.hold(sc.hold_before_plan_s, sc.start.position_world, sc.start.world_q_body);

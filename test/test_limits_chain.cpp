@@ -154,7 +154,7 @@ TEST_F(LimitsChain, LocalPlanAtTheBoundsIsExecutedWithoutClipping) {
   const Vec3 body = sc_->robot.planning_force_max;
   local_planner::LocalPlannerSettings ls =
       local_planner::LocalPlannerSettings::load(kRoot + "/config/local_planner.yaml", sc_->robot);
-  ls.wall_time_budget_s = 120.0;  // iterations, not this machine's load, bound the solve
+  ls.wall_time_budget_s = 1e6;  // iterations, not this machine's load, bound the solve (or emulation's)
   ASSERT_EQ(ls.world_force_constraint, local_planner::WorldForceConstraint::kWorldBox);
   EXPECT_TRUE(ls.force_max_body.isApprox(body, 0.0));
   EXPECT_TRUE(ls.torque_max_body.isApprox(ls.torque_fraction * sc_->robot.planning_torque_max, 0.0));

@@ -25,7 +25,8 @@ class IssPlannerTest : public ::testing::Test {
     settings = LocalPlannerSettings::load(iss::sourcePath("config/local_planner.yaml"),
                                          model::RobotDescription::load(iss::sourcePath("config/astrobee.yaml")));
     // Results must not depend on this machine's speed: the budget here is iterations, not time.
-    settings.wall_time_budget_s = 120.0;
+    // (120 s was not enough: under qemu-aarch64 a cold solve takes 80-120 s of wall clock.)
+    settings.wall_time_budget_s = 1e6;
     scenario = model::Scenario::load(iss::sourcePath("config/scenarios/iss_two_walls.yaml"));
     reference = iss::issReference(scenario);
   }
@@ -149,8 +150,10 @@ TEST_F(IssPlannerTest, ExhaustedBudgetIsAStatusNotAnException) {
 }
 
 TEST_F(IssPlannerTest, CancelFromAnotherThreadStopsTheSolve) {
-  // An unreachable tolerance: without the cancel this solve runs to its 120 s budget or to
-  // max_iterations.
+  // An unreachable tolerance: without the cancel this solve runs to its 600 s budget or to
+  // max_iterations (a lost cancel fails the test below instead of hanging it). The cancelled solve
+  // stops within 0.5 s natively and within 30-70 s under qemu-aarch64, far below the budget.
+  settings.wall_time_budget_s = 600.0;
   settings.tolerance = 1e-30;
   settings.constraint_tolerance = 1e-30;
   settings.max_iterations = 100000;
@@ -163,7 +166,7 @@ TEST_F(IssPlannerTest, CancelFromAnotherThreadStopsTheSolve) {
   solver.join();
   EXPECT_TRUE(p.status == PlanStatus::kTimeoutFeasible || p.status == PlanStatus::kTimeoutNoFeasible)
       << toString(p.status);
-  EXPECT_LT(p.solve_time_s, settings.wall_time_budget_s);
+  EXPECT_LT(p.solve_time_s, 0.5 * settings.wall_time_budget_s);
   EXPECT_LT(p.iterations, settings.max_iterations);
   // A cancel made before a plan starts is not lost: that plan stops at once; after
   // resetCancel() plans run normally.
