@@ -108,11 +108,13 @@ while IFS= read -r -d '' f; do
   sed -i -E "/INTERFACE_LINK_LIBRARIES|IMPORTED_LINK_INTERFACE_LIBRARIES/ s#(^|[\"; ])/usr/lib/#\1$sysroot/usr/lib/#g" "$f"
 done < <(find "$tmp" -name '*Targets*.cmake' -print0)
 
-# catkin package files (ROS) look their libraries up in the absolute /usr/lib/<triplet> first:
-# point that into the sysroot too.
+# catkin package files (ROS) look their libraries up in the absolute /usr/lib/<triplet> first and
+# name include directories below /usr/include (xmlrpcpp, eigen3), which exist on the host too:
+# point both into the sysroot. (A bare /usr/include is left out by the files themselves.)
 while IFS= read -r -d '' f; do
-  sed -i -E "s#foreach\(path /usr/lib/$triplet\)#foreach(path $sysroot/usr/lib/$triplet)#" "$f"
-done < <(find "$tmp/usr/lib/$triplet/cmake" "$tmp/usr/share" -name '*Config.cmake' -print0 2>/dev/null)
+  sed -i -E -e "s#foreach\(path /usr/lib/$triplet\)#foreach(path $sysroot/usr/lib/$triplet)#" \
+    -e "/_include_dirs|INCLUDE_DIRS/ s#(^|[\"; ])/usr/include/#\1$sysroot/usr/include/#g" "$f"
+done < <(find "$tmp/usr/lib/$triplet/cmake" "$tmp/usr/share" \( -name '*Config.cmake' -o -name '*-extras.cmake' \) -print0 2>/dev/null)
 
 # Sanity: the libraries the cores link must be there.
 for f in libyaml-cpp.so libompl.so libBulletCollision.so libSimTKsimbody.so libgtest.a liblapack.so.3 \
