@@ -3,6 +3,8 @@
 // The plant here is the light RK4 plant of estimator_test_support.h (fast, deterministic).
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "estimator_test_support.h"
@@ -167,13 +169,23 @@ TEST(EstimatorInputs, GatedOutliersNeverChangeTheEstimate) {
   EXPECT_EQ(a.counters().odom_gated + a.counters().imu_gated, static_cast<uint64_t>(n_corrupt));
   EXPECT_EQ(b.counters().measurementsRejected(), 0u);
   expectSameEstimate(a, b);
-  // Without the gate the same outliers bias the mass (the gate is what protects it).
+  // Without the gate the same outliers move the mass estimate (the gate is what protects it): the
+  // shift they cause, against an ungated filter fed the clean events, is of the order of the mass
+  // sigma (measured 1.05 sigma on x86-64, 1.07 on aarch64). The shift, not the error against the
+  // truth: that error also carries this realisation's noise error, which differs between the two
+  // (gated -0.026 kg on x86-64, +0.010 kg on aarch64, where fused multiply-adds change the
+  // rounding), so "ungated error > 2 x gated error" held by 2 % on one and failed on the other.
   EstimatorSettings ungated = settings;
   ungated.gating_enabled = false;
-  Estimator d(ungated);
+  Estimator d(ungated), e(ungated);
   ASSERT_EQ(feed(d, corrupted), 0);
+  ASSERT_EQ(feed(e, events), 0);
   const double truth = sc.robot.params.mass;
-  EXPECT_GT(std::fabs(d.snapshot().theta(0) - truth), 2.0 * std::fabs(a.snapshot().theta(0) - truth));
+  const double shift = std::fabs(d.snapshot().theta(0) - e.snapshot().theta(0));
+  const double sigma = std::sqrt(a.snapshot().covariance(0, 0));
+  std::printf("outliers ungated: mass shift %.5f kg, mass sigma %.5f kg; errors gated %.5f, ungated %.5f kg\n", shift,
+              sigma, a.snapshot().theta(0) - truth, d.snapshot().theta(0) - truth);
+  EXPECT_GT(shift, 0.5 * sigma);
 }
 
 TEST(EstimatorInputs, WrenchChangesTakeEffectAtTheirOwnStamps) {
