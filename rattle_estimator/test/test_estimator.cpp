@@ -173,8 +173,8 @@ TEST(EstimatorInputs, GatedOutliersNeverChangeTheEstimate) {
   // shift they cause, against an ungated filter fed the clean events, is of the order of the mass
   // sigma (measured 1.05 sigma on x86-64, 1.07 on aarch64). The shift, not the error against the
   // truth: that error also carries this realisation's noise error, which differs between the two
-  // (gated -0.026 kg on x86-64, +0.010 kg on aarch64, where fused multiply-adds change the
-  // rounding), so "ungated error > 2 x gated error" held by 2 % on one and failed on the other.
+  // (gated -0.026 kg on x86-64, +0.010 kg on aarch64, where the rounding differs: fused
+  // multiply-adds, libm; not isolated further), so "ungated error > 2 x gated error" held by 2 % on one and failed on the other.
   EstimatorSettings ungated = settings;
   ungated.gating_enabled = false;
   Estimator d(ungated), e(ungated);
