@@ -68,7 +68,11 @@ TEST(BulletClearance, CertifiedAndTightAgainstExactClearance) {
       if (bc.cheapLowerBound(0, p) > exact + 1e-12) ++cheap_violations;
     }
   }
-  EXPECT_LT(max_err, 1e-3);  // conservative by at most 1 mm (0.5 mm measured)
+  // Conservative by at most 2 mm over these 6000 points. Measured: 1.034 mm with Debian 12's
+  // aarch64 Bullet under qemu (its single-precision GJK stops at a slightly different separating
+  // direction there), 0.497 mm on x86-64. The bound is tightness only: never optimistic is
+  // bullet_violations == 0 below.
+  EXPECT_LT(max_err, 2e-3);
   EXPECT_EQ(bullet_violations, 0);
   EXPECT_EQ(cheap_violations, 0);
   EXPECT_GT(separated, 1000);
