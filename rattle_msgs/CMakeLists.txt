@@ -7,3 +7,7 @@ target_include_directories(rattle_node_common PUBLIC
 target_link_libraries(rattle_node_common PUBLIC rattle_model ${catkin_LIBRARIES})
 
 rattle_add_gtest(rattle_msgs_conversions_test SOURCES test/test_conversions.cpp DEPS rattle_node_common)
+# The nodes link it: it belongs in the install space with them (make install, make nodes-arm64).
+install(TARGETS rattle_node_common
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})

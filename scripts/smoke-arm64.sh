@@ -81,8 +81,21 @@ roslaunch "$launch_file" "${launch_args[@]}" > "$run/roslaunch.log" 2>&1 &
 launch_pid=$!
 # Wall timeout: start-up under qemu takes tens of seconds, then the sim runs at about rtf.
 timeout_s=$(python3 -c "print(int(120 + 4 * $mission_s / max($rtf, 0.05)))")
-/usr/bin/python3 "$root/scripts/smoke_arm64_check.py" "$mission_s" "$timeout_s" "$nodes" "$pids" | tee "$run/check.log"
-rc=${PIPESTATUS[0]}
+/usr/bin/python3 "$root/scripts/smoke_arm64_check.py" "$mission_s" "$timeout_s" "$nodes" "$pids" > "$run/check.log" 2>&1 &
+check=$!
+# roslaunch ends when a required node dies (e.g. a missing library): stop the check then.
+while kill -0 "$check" 2>/dev/null; do
+  if ! kill -0 "$launch_pid" 2>/dev/null; then
+    echo "[smoke-arm64] roslaunch exited early: $(grep -m1 -E 'error while loading|REQUIRED process|died' "$run/roslaunch.log")"
+    kill "$check" 2>/dev/null
+    launch_pid=""
+    break
+  fi
+  sleep 2
+done
+wait "$check"
+rc=$?
+cat "$run/check.log"
 echo "[smoke-arm64] node processes:"
 while read -r name pid; do
   echo "  $name pid $pid: $(readlink /proc/"$pid"/exe 2>/dev/null || echo exited) $(tr '\0' ' ' < /proc/"$pid"/cmdline 2>/dev/null | cut -c1-120)"
