@@ -79,9 +79,10 @@ nodes-arm64:
 	@cmake --build $(ROOT)/.ws/nodes-arm64 -j$(CORES_ARM64_JOBS) --target install -- --no-print-directory
 
 # The arm64 node binaries under qemu against a roscore on this host: sim, estimator, tube MPC (and the
-# planners with SMOKE_NODES=all) for SMOKE_MISSION_S seconds of mission; last line PASS or FAIL.
+# planners: SMOKE_NODES=all, the default; core: the three alone) for SMOKE_MISSION_S seconds of
+# mission (default 45 for all, 20 for core); last line PASS or FAIL.
 SMOKE_NODES ?= all
-SMOKE_MISSION_S ?= 20
+SMOKE_MISSION_S ?=
 smoke-arm64: nodes-arm64
 	@$(ROOT)/scripts/smoke-arm64.sh "$(SMOKE_NODES)" "$(SMOKE_MISSION_S)"
 

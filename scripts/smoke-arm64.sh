@@ -2,7 +2,7 @@
 # Smoke test of the arm64 nodes: runs the cross-built node binaries of the arm64 install space
 # (.ws/install-arm64, made by `make nodes-arm64`) under qemu-user against a roscore on this host and
 # checks the graph with scripts/smoke_arm64_check.py (a host rospy node).
-#   scripts/smoke-arm64.sh [core|all] [mission seconds]
+#   scripts/smoke-arm64.sh [core|all] [mission seconds (default 20 core, 45 all)]
 # core: sim, estimator and tube MPC (the tube holds the start without plans); all: the whole graph
 # of launch/rattle.launch. The launch files and settings are those of the arm64 install space; each
 # node executable roslaunch finds is a host wrapper that execs qemu on the arm64 binary (so the
@@ -12,7 +12,10 @@ set -uo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 export PATH="/usr/bin:$PATH"
 which="${1:-all}"
-mission_s="${2:-20}"
+# Default mission seconds: 20 for the core graph; 45 for the whole graph, whose scenario holds 20 s
+# before the first global plan and then waits for the local planner's first plan.
+mission_s="${2:-}"
+[ -n "$mission_s" ] || { [ "$which" = core ] && mission_s=20 || mission_s=45; }
 install="${RATTLE_ARM64_INSTALL:-$root/.ws/install-arm64}"
 sysroot="${RATTLE_ARM64_SYSROOT:-$root/.ws/sysroot-arm64}"
 rtf="${SMOKE_RTF:-1.0}"
