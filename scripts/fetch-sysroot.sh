@@ -37,7 +37,9 @@ command -v apt-get >/dev/null && command -v dpkg-deb >/dev/null ||
   fail "apt-get and dpkg-deb are needed (Debian 12 host)"
 if [ "$(id -u)" -eq 0 ]; then SUDO=""; else SUDO="sudo"; fi
 # apt must see the package lists of $arch (this installs nothing of it): enable the architecture once.
-if ! dpkg --print-foreign-architectures | grep -qx "$arch"; then
+# (Output captured first: with pipefail, grep -q closing the pipe early would look like "missing".)
+foreign="$(dpkg --print-foreign-architectures)"
+if ! grep -qx "$arch" <<< "$foreign"; then
   echo "[sysroot-$arch] enabling the $arch apt architecture (dpkg --add-architecture $arch; apt-get update)"
   $SUDO dpkg --add-architecture "$arch" || fail "dpkg --add-architecture $arch failed"
   $SUDO apt-get update -qq || fail "apt-get update failed after adding the $arch architecture"
