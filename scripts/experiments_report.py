@@ -23,6 +23,8 @@ import sys
 
 import yaml
 
+import mission_figures as figs
+
 NAMES = ["m", "Ixx", "Iyy", "Izz"]
 MODES = ["covariance", "none", "fixed"]
 
@@ -127,15 +129,11 @@ def trace(path):
     return cols
 
 
-def figures(out, data, limits, floors, plt):
+def figures(out, data, limits, floors, table1, plt):
     written = []
 
     def save(fig, name):
-        fig.tight_layout()
-        path = os.path.join(out, name)
-        fig.savefig(path, dpi=90)
-        plt.close(fig)
-        written.append(path)
+        written.append(figs.save(fig, os.path.join(out, name)))
     # (e) informative against Gamma = 0: distributions per parameter.
     for name, modes in data.items():
         fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
@@ -164,140 +162,43 @@ def figures(out, data, limits, floors, plt):
         ax.set_ylabel("fuel (N s)")
         ax.set_title("%s: fuel per mode" % name)
         save(fig, "fig_e_fuel_%s.png" % name)
-    # (a) estimates with 1-sigma bands, (b) information and weights over time, from the traces.
-    for name, modes in data.items():
-        for m in ("covariance",):
-            if m not in modes or not modes[m]:
-                continue
-            seed = min(r["seed"] for r in modes[m])
-            path = os.path.join(out, "%s_%s" % (name, m), "%s_%s_seed%d_trace.csv" % (name, m, seed))
-            if not os.path.exists(path):
-                continue
-            tr = trace(path)
-            run = next(r for r in modes[m] if r["seed"] == seed)
-            keys = [("m_hat", "var_m"), ("Ixx_hat", "var_Ixx"), ("Iyy_hat", "var_Iyy"), ("Izz_hat", "var_Izz")]
-            fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
-            for i, (ax, (k, v)) in enumerate(zip(axes, keys)):
-                t = tr["t"]
-                est = tr[k]
-                sd = [math.sqrt(max(x, 0.0)) for x in tr[v]]
-                ax.fill_between(t, [e - s for e, s in zip(est, sd)], [e + s for e, s in zip(est, sd)], alpha=0.3)
-                ax.plot(t, est, label="estimate")
-                ax.axhline(run["truth"][i], color="k", ls="--", label="truth")
-                off = [p["t"] for p in run["plans"] if p["gamma"][i] == 0.0]
-                on = [p["t"] for p in run["plans"] if p["gamma"][i] > 0.0]
-                if on and off:
-                    ax.axvline(min(x for x in off if x > max(on)) if any(x > max(on) for x in off) else max(on),
-                               color="r", label="weight off")
-                ax.set_ylabel(NAMES[i])
-                lo, hi = min(est[len(est) // 10:]), max(est[len(est) // 10:])
-                pad = 0.5 * (hi - lo) + 0.1 * abs(run["truth"][i])
-                ax.set_ylim(min(lo, run["truth"][i]) - pad, max(hi, run["truth"][i]) + pad)
-            axes[0].legend(loc="upper right", fontsize=8)
-            axes[-1].set_xlabel("mission time (s)")
-            fig.suptitle("(a) %s, %s, seed %d: estimates, 1-sigma bands, truth" % (name, m, seed))
-            save(fig, "fig_a_%s.png" % name)
-            fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
-            for i, (ax, (k, v)) in enumerate(zip(axes, keys)):
-                info = [1.0 / x for x in tr[v]]
-                ax.plot(tr["t"], info, "k", label="information 1/var")
-                ax.set_yscale("log")
-                ax.axhline(1.0 / (floors["alpha"] * floors["floor"][i]), color="gray", ls=":", label="precision")
-                ax.set_ylabel("%s info" % NAMES[i])
-                ax2 = ax.twinx()
-                ts = [p["t"] for p in run["plans"]]
-                gs = [p["gamma"][i] for p in run["plans"]]
-                if ts:
-                    ax2.step(ts + [run["mission_time_s"]], gs + [gs[-1]], "r", where="post")
-                ax2.set_ylabel("gamma", color="r")
-            axes[0].legend(loc="upper left", fontsize=8)
-            axes[-1].set_xlabel("mission time (s)")
-            fig.suptitle("(b) %s, %s, seed %d: information per parameter and its weight" % (name, m, seed))
-            save(fig, "fig_b_%s.png" % name)
-    # (c) the tube's z-axis set Z in its phase plane, (d) the path with the plans, from the first
-    # seed's geometry; (f) compute per call against the paper's Table I, over every run.
+    # (a) estimates with 1-sigma bands, (b) information and weights over time, (c) the tube's z-axis
+    # set Z, (d) the path with the plans: the first covariance seed's trace and geometry.
     for name, modes in data.items():
         if "covariance" not in modes or not modes["covariance"]:
             continue
         seed = min(r["seed"] for r in modes["covariance"])
+        run = next(r for r in modes["covariance"] if r["seed"] == seed)
         stem = os.path.join(out, "%s_covariance" % name, "%s_covariance_seed%d" % (name, seed))
+        title = "%s, covariance, seed %d" % (name, seed)
+        tr = trace(stem + "_trace.csv") if os.path.exists(stem + "_trace.csv") else None
+        if tr is not None:
+            save(figs.estimates_figure(plt, tr, run["truth"], run["plans"], title), "fig_a_%s.png" % name)
+            save(figs.information_figure(plt, tr, run["plans"], run["mission_time_s"], floors["alpha"],
+                                         floors["floor"], title), "fig_b_%s.png" % name)
         if not os.path.exists(stem + "_geometry.json"):
             continue
         with open(stem + "_geometry.json") as f:
             geo = json.load(f)
-        sets = geo["tube_z"]
-        if sets:
-            fig, ax = plt.subplots(figsize=(6, 5))
-            # The prior's set (t = 0) is orders of magnitude larger: it is named in the title only.
-            first = sets[0]
-            rest = [x for x in sets[1:] if x["mass_sigma_kg"] < 0.1 * first["mass_sigma_kg"]] or sets
-            pick = sorted(set([0, len(rest) // 4, len(rest) // 2, len(rest) - 1]))
-            sets = rest
-            cmap = plt.get_cmap("viridis")
-            for j, i in enumerate(pick):
-                v = sets[i]["vertices"]
-                if not v:
-                    continue
-                xs = [p[0] * 1e3 for p in v] + [v[0][0] * 1e3]
-                ys = [p[1] * 1e3 for p in v] + [v[0][1] * 1e3]
-                ax.plot(xs, ys, color=cmap(j / max(1, len(pick) - 1)),
-                        label="t %.0f s, sigma_m %.3f kg" % (sets[i]["t"], sets[i]["mass_sigma_kg"]))
-            ax.set_xlabel("z position error (mm)")
-            ax.set_ylabel("z velocity error (mm/s)")
-            ax.legend(fontsize=8)
-            ext = max(abs(p[0]) for p in first["vertices"]) * 1e3 if first["vertices"] else float("nan")
-            ax.set_title("(c) %s: mRPI set Z of the z axis as sigma_m falls\n(at the prior, sigma_m %.2f kg: "
-                         "+-%.1f mm)" % (name, first["mass_sigma_kg"], ext), fontsize=9)
+        fig = figs.tube_figure(plt, geo["tube_z"], name)
+        if fig is not None:
             save(fig, "fig_c_%s.png" % name)
-        fig, ax = plt.subplots(figsize=(7, 6))
-        import matplotlib.patches as mpatches
-        for o in geo["obstacles"]:
-            c, a = o["center"], o["semi_axes"]
-            ax.add_patch(mpatches.Ellipse((c[0], c[1]), 2 * a[0], 2 * a[1], alpha=0.3,
-                                          color="r" if o["t"] > 0 else "gray",
-                                          label="%s (t %.0f s)" % (o["id"], o["t"]) if o["t"] > 0 else None))
-        for k, g in enumerate(geo["global_plans"]):
-            pts = g["points"]
-            ax.plot([q[0] for q in pts], [q[1] for q in pts], "--", lw=1.5,
-                    label="global plan %d (t %.0f s)" % (k + 1, g["t"]))
-        for k, lp in enumerate(geo["local_plans"]):
-            pts = lp["points"]
-            ax.plot([q[0] for q in pts], [q[1] for q in pts], "-", color="tab:green", lw=0.8, alpha=0.7,
-                    label="local plans" if k == 0 else None)
-        trp = stem + "_trace.csv"
-        if os.path.exists(trp):
-            tr = trace(trp)
-            ax.plot(tr["x"], tr["y"], "k", lw=1, label="flown")
-        ax.set_aspect("equal")
-        ax.set_xlabel("x world (m)")
-        ax.set_ylabel("y world (m)")
-        ax.legend(fontsize=7, loc="best")
-        ax.set_title("(d) %s, seed %d: obstacles, global plans, local plans, flight (top view)" % (name, seed),
-                     fontsize=9)
-        save(fig, "fig_d_%s.png" % name)
-    table1 = {"global_planner": (0.5, 2.0), "local_planner": (2.0, 7.0), "tube_mpc": (0.05, 0.2)}
+        save(figs.path_figure(plt, geo, (tr["x"], tr["y"]) if tr is not None else None, title),
+             "fig_d_%s.png" % name)
+    # (f) processor time per call against the paper's Table I, over every run.
     per_call = {}
     for modes in data.values():
         for runs in modes.values():
             for r in runs:
                 for comp, st in (r.get("compute") or {}).items():
                     if st["calls"]:
-                        per_call.setdefault(comp, []).append(st["total_s"] / st["calls"])
+                        per_call.setdefault(comp, []).append(1e3 * st["total_s"] / st["calls"])
     if per_call:
-        fig, ax = plt.subplots(figsize=(8, 4.5))
-        comps = [c for c in ("global_planner", "local_planner", "tube_mpc", "tube_mpc_update", "attitude_control", "estimator", "simulator")
-                 if c in per_call]
-        ax.boxplot([[1e3 * v for v in per_call[c]] for c in comps], labels=[c.replace("_", "\n") for c in comps])
-        for i, c in enumerate(comps):
-            if c in table1:
-                lo, hi = table1[c]
-                ax.fill_between([i + 0.6, i + 1.4], 1e3 * lo, 1e3 * hi, color="orange", alpha=0.3,
-                                label="paper Table I (Astrobee, on orbit)" if i == 0 else None)
-        ax.set_yscale("log")
-        ax.set_ylabel("processor time per call (ms), mean per run")
-        ax.set_title("(f) compute per call on this machine against the paper's Table I", fontsize=9)
-        ax.legend(fontsize=8)
-        save(fig, "fig_f_compute.png")
+        comps = [c for c in ("global_planner", "local_planner", "tube_mpc", "tube_mpc_update", "attitude_control",
+                             "estimator", "simulator") if c in per_call]
+        save(figs.compute_figure(plt, [(c, per_call[c]) for c in comps], table1,
+                                 "compute per call on this machine against the paper's Table I",
+                                 "processor time per call (ms), mean per run"), "fig_f_compute.png")
     return written
 
 
@@ -324,7 +225,8 @@ def main():
         with open(os.path.join(a.scenario_dir, name + ".yaml")) as f:
             sc = yaml.safe_load(f)
         limits[name] = float((sc.get("timing") or {}).get("duration", 300.0))
-    with open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "config", "local_planner.yaml")) as f:
+    config_dir = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "config")
+    with open(os.path.join(config_dir, "local_planner.yaml")) as f:
         lp = yaml.safe_load(f)
     w = lp["information"]["weighting"]
     floors = {"alpha": float(w["alpha"]), "floor": [float(x) for x in w["variance_floor"]]}
@@ -404,19 +306,17 @@ def main():
                 lines.append("| %s | %s | [%s, %s] | %s | %d |" % (label, fmt(med(d)), fmt(lo), fmt(hi),
                                                                     fmt(med(ratios)), len(pairs)))
             lines.append("")
-    figs = []
+    written = []
     if not a.no_figures:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        figs = figures(a.dir, data, limits, floors, plt)
-        lines += ["## Figures", ""] + ["![%s](%s)" % (os.path.basename(p), os.path.basename(p)) for p in figs] + [""]
+        table1 = figs.table_i(os.path.join(config_dir, "timing", "astrobee.yaml"))
+        written = figures(a.dir, data, limits, floors, table1, figs.pyplot())
+        lines += ["## Figures", ""] + ["![%s](%s)" % (os.path.basename(p), os.path.basename(p)) for p in written] + [""]
     tmp = os.path.join(a.dir, "report.md.tmp")
     with open(tmp, "w") as f:
         f.write("\n".join(lines) + "\n")
     os.replace(tmp, os.path.join(a.dir, "report.md"))
     print("[experiments] %s, %s (%d figures)" % (os.path.join(a.dir, "summary.json"),
-                                                 os.path.join(a.dir, "report.md"), len(figs)))
+                                                 os.path.join(a.dir, "report.md"), len(written)))
 
 
 if __name__ == "__main__":

@@ -65,6 +65,12 @@ def covariance(t):
     return P
 
 
+# The z axis' set Z in the tube's status: (position errors, velocity errors) of its vertices.
+Z_POLYGON = ([0.01, 0.0, -0.01, 0.0], [0.0, 0.02, 0.0, -0.02])
+# What the monitor writes beside summary.json at the end of a run (run_report.py).
+REPORT_FILES = ["report.md", "timing.md", "geometry.json", "fig_a_estimates.png", "fig_b_information.png",
+                "fig_c_tube.png", "fig_d_path.png", "fig_f_compute.png"]
+
 PLANS = [  # (t, plan_id, source, status, gamma)
     (20.0, 1, "local", "solved", [50.0, 20.0, 20.0, 20.0]),
     (32.0, 2, "local", "solved_acceptable", [50.0, 0.0, 0.0, 0.0]),
@@ -134,6 +140,7 @@ class MissionMonitorTest(unittest.TestCase):
             "estimate": rospy.Publisher("/rattle/estimate", ParameterEstimate, **q),
             "info": rospy.Publisher("/rattle/local_plan_info", LocalPlanInfo, **q),
             "global": rospy.Publisher("/rattle/global_plan", Trajectory, **q),
+            "local": rospy.Publisher("/rattle/local_plan", Trajectory, **q),
             "tube": rospy.Publisher("/rattle/tube_mpc/status", TubeStatus, **q),
             "obstacles": rospy.Publisher("/rattle/obstacles", EllipsoidObstacleArray, **q),
             "status": rospy.Publisher("/rattle/status/sim", NodeStatus, **q),
@@ -146,7 +153,8 @@ class MissionMonitorTest(unittest.TestCase):
         time.sleep(0.5)
 
         stamp = lambda t: rospy.Time.from_sec(T0 + t)  # noqa: E731
-        st = NodeStatus(node="sim", status="commanded", cycles=3)
+        st = NodeStatus(node="sim", status="commanded", cycles=3, host_compute_mean_ms=0.02, host_compute_max_ms=0.3,
+                        compute_mean_ms=0.02, compute_factor=1.0)
         pub["status"].publish(st)
         extra = EllipsoidObstacleArray()
         extra.header.stamp = stamp(5.0)
@@ -159,13 +167,25 @@ class MissionMonitorTest(unittest.TestCase):
         pub["obstacles"].publish(extra)
         tube = TubeStatus()
         tube.z_position = [0.03, 0.04, 0.0]
+        tube.header.stamp = stamp(1.0)
+        tube.mass_sigma = 0.5
+        tube.z_polygon[2].position = list(Z_POLYGON[0])
+        tube.z_polygon[2].velocity = list(Z_POLYGON[1])
         pub["tube"].publish(tube)
+        tube.header.stamp = stamp(2.0)
+        pub["tube"].publish(tube)  # sigma_m unchanged: the same set
         g = Trajectory(source="global", plan_id=1)
         g.header.stamp = stamp(20.0)
         g.points = [TrajectoryPoint(time_from_start=rospy.Duration(0.0)),
                     TrajectoryPoint(time_from_start=rospy.Duration(5.0))]
+        g.points[0].position.x, g.points[1].position.x = START[0], START[0] + 0.5
         pub["global"].publish(g)
         pub["global"].publish(g)  # the same plan again (latched repeat): one plan
+        for source in ("local", "fallback"):  # only flown local plans are drawn
+            lp = Trajectory(source=source, plan_id=1)
+            lp.header.stamp = stamp(20.0)
+            lp.points = [TrajectoryPoint(time_from_start=rospy.Duration(0.1 * k)) for k in range(41)]
+            pub["local"].publish(lp)
         time.sleep(0.5)
         for t, pid, source, status, gamma in PLANS + [PLANS[0]]:
             m = LocalPlanInfo(plan_id=pid, source=source, status=status, gamma=gamma, iterations=30,
@@ -176,6 +196,8 @@ class MissionMonitorTest(unittest.TestCase):
             pub["info"].publish(m)
         time.sleep(0.5)
         tube.z_position = [0.3, 0.4, 0.0]  # after the last plan: not a plan's extent
+        tube.header.stamp = stamp(40.0)
+        tube.mass_sigma = 0.1  # a new set
         pub["tube"].publish(tube)
 
         for k in range(701):
@@ -205,7 +227,7 @@ class MissionMonitorTest(unittest.TestCase):
             time.sleep(0.01)
 
         files = [os.path.join(base, d, "summary.json") for d in ("full", "partial", "empty")]
-        files += [os.path.join(base, "full", f) for f in ("trajectory.png", "estimates.png")]
+        files += [os.path.join(base, "full", f) for f in REPORT_FILES]
         deadline = time.monotonic() + 90.0
         while time.monotonic() < deadline and not all(os.path.exists(f) for f in files):
             time.sleep(0.5)
@@ -214,6 +236,7 @@ class MissionMonitorTest(unittest.TestCase):
         full, partial, empty = (strict_load(f) for f in files[:3])
         try:
             self.check_full(full)
+            self.check_report(os.path.join(base, "full"))
             self.check_partial(partial)
             self.check_empty(empty)
         finally:
@@ -293,6 +316,28 @@ class MissionMonitorTest(unittest.TestCase):
                     A(p["achieved_variance"][i], variance(at)[i], places=12)
         self.assertIn("sim", s["node_status"])
         self.assertGreater(s["true_trajectory_length_m"], 0.0)
+
+    def check_report(self, folder):
+        """geometry.json has the plans' paths and the tube's sets; report.md names the run and its figures."""
+        geo = strict_load(os.path.join(folder, "geometry.json"))
+        self.assertEqual(len(geo["global_plans"]), 1)  # the latched repeat is the same plan
+        g = geo["global_plans"][0]
+        self.assertAlmostEqual(g["t"], 20.0, places=6)
+        self.assertEqual([p[0] for p in g["points"]], [START[0], START[0] + 0.5])
+        self.assertEqual(len(geo["local_plans"]), 1)  # the fallback is not drawn
+        self.assertEqual(len(geo["local_plans"][0]["points"]), 41)
+        self.assertEqual([z["mass_sigma_kg"] for z in geo["tube_z"]], [0.5, 0.1])
+        self.assertAlmostEqual(geo["tube_z"][0]["t"], 1.0, places=6)
+        self.assertAlmostEqual(geo["tube_z"][1]["t"], 40.0, places=6)
+        self.assertEqual(geo["tube_z"][0]["vertices"], [list(v) for v in zip(*Z_POLYGON)])
+        self.assertIn("far_away", [o["id"] for o in geo["obstacles"]])
+        with open(os.path.join(folder, "report.md")) as f:
+            md = f.read()
+        self.assertIn("# Mission iss_astronaut_replan", md)
+        for name in REPORT_FILES:
+            if name.endswith(".png"):
+                self.assertIn("](%s)" % name, md)
+        self.assertIn("| 20 | local | solved | 50, 20, 20, 20 |", md)
 
     def check_partial(self, s):
         self.check_names(s)
