@@ -46,11 +46,17 @@ def save(fig, path, dpi=90):
     return path
 
 
-def table_i(profile_path):
+def load_profile(path):
+    """A timing profile (config/timing/*.yaml) as a dict."""
+    with open(path) as f:
+        return yaml.safe_load(f) or {}
+
+
+def table_i(prof):
     """{node: (low s, high s)}: the paper's Table I compute times, from a timing profile's `table_i`
-    entries (config/timing/astrobee.yaml holds them)."""
-    with open(profile_path) as f:
-        prof = yaml.safe_load(f) or {}
+    entries (config/timing/astrobee.yaml holds them); prof: the profile's dict or its path."""
+    if isinstance(prof, str):
+        prof = load_profile(prof)
     out = {}
     for node, entry in (prof.get("nodes") or {}).items():
         t1 = (entry or {}).get("table_i") or {}

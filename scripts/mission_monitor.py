@@ -74,9 +74,9 @@ class Monitor:
         self.wall_timeout = float(rospy.get_param("~wall_timeout", 0.0))
         self.timing_profile = rospy.get_param("~timing_profile", "")
         # The paper's Table I for figure (f): config/timing/astrobee.yaml keeps it.
-        self.table_i = {}
+        self.reference_profile = {}
         try:
-            self.table_i = mission_figures.table_i(os.path.join(
+            self.reference_profile = mission_figures.load_profile(os.path.join(
                 os.path.dirname(os.path.abspath(__file__)), "..", "config", "timing", "astrobee.yaml"))
         except (OSError, yaml.YAMLError) as e:
             rospy.logwarn("mission_monitor: no Table I for the compute figure: %s", e)
@@ -180,7 +180,7 @@ class Monitor:
             except (OSError, yaml.YAMLError) as e:
                 rospy.logwarn("mission_monitor: timing profile %s unreadable: %s", self.timing_profile, e)
         s["timing_profile"] = (profile or {}).get("profile", "desktop" if not self.timing_profile else None)
-        s["timing"] = run_report.timing_table(s.get("node_status") or {}, profile)
+        s["timing"] = run_report.timing_table(s.get("node_status") or {}, profile, self.reference_profile)
         run_report.write_json_atomically(os.path.join(self.output_dir, "summary.json"), s)
         rospy.loginfo("mission_monitor: run %s (%s)", status, reason)
         if status == "interrupted":
@@ -191,7 +191,8 @@ class Monitor:
         with self.lock:
             run_report.write_json_atomically(os.path.join(self.output_dir, "geometry.json"), self.record.geometry())
         with self.lock:
-            written, failed = run_report.run_figures(self.record, s, self.output_dir, self.table_i)
+            written, failed = run_report.run_figures(self.record, s, self.output_dir,
+                                                     mission_figures.table_i(self.reference_profile))
         for name, why in failed:
             rospy.logwarn("mission_monitor: figure %s not drawn: %s", name, why)
         run_report.write_text_atomically(os.path.join(self.output_dir, "report.md"),

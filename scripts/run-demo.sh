@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs the main mission in simulation until it is done (at rest in the goal region, failed, or the
-# scenario's time limit) and writes results/<UTC time stamp>/{summary.json,mission.bag,*.png};
+# scenario's time limit) and writes results/<UTC time stamp>/{summary.json,report.md,geometry.json,
+# mission.bag,fig_*.png} (report and figures: scripts/run_report.py);
 # results/latest points at the newest run. No earlier run is ever deleted.
 #   scripts/run-demo.sh [scenario.yaml] [--rviz] [extra roslaunch args, e.g. real_time_factor:=5]
 # Ctrl-C ends the run cleanly: the bag is closed (or re-indexed) and summary.json says "interrupted".

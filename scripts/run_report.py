@@ -10,17 +10,19 @@ from mission_world import NAMES
 TIMING_NODES = ["estimator", "global_planner", "local_planner", "tube_mpc", "sim"]
 
 
-def timing_table(status, profile):
+def timing_table(status, profile, reference=None):
     """Rows of the demo's timing table: per node the computer, compute time measured here, emulated
     (factor x measured), measured period, deadline and misses, beside the paper's Table I from the
-    timing profile (config/timing/*.yaml `table_i`). `status` is summary["node_status"]."""
+    timing profile (config/timing/*.yaml `table_i`; a profile without it, such as desktop, takes the
+    `reference` profile's, the Astrobee one). `status` is summary["node_status"]."""
     nodes = (profile or {}).get("nodes") or {}
+    ref = (reference or {}).get("nodes") or {}
     rows = []
     for n in TIMING_NODES:
         st = status.get(n)
         if st is None:
             continue
-        t1 = (nodes.get(n) or {}).get("table_i") or {}
+        t1 = (nodes.get(n) or {}).get("table_i") or (ref.get(n) or {}).get("table_i") or {}
         rows.append({
             # a node outside the profile's emulation (the sim) reports "host": the profile names its role
             "node": n, "computer": (st.get("computer") if st.get("computer") not in (None, "", "host") else
