@@ -1,6 +1,6 @@
 # rattle_mission: the flight loop's glue (called by the nodes) and the in-process mission runner.
 rattle_add_core(rattle_mission
-  SOURCES src/glue.cpp src/runner.cpp src/run_json.cpp
+  SOURCES src/glue.cpp src/runner.cpp src/mission_loop.cpp src/plan_log.cpp src/flight_trace.cpp src/run_json.cpp
   DEPS rattle_sim rattle_estimator rattle_global_planner rattle_local_planner rattle_tube_mpc)
 
 # The runner as a program: make mission SCENARIO=... SEEDS=... WEIGHTING=... OUT=...
