@@ -17,7 +17,7 @@ rattle_add_gtest(rattle_local_planner_test
 # The node calls the flight loop's glue (rattle_mission) and reads the estimator's settings for its
 # measurement model (nodes may use any component).
 rattle_add_node(rattle_local_planner_node SOURCES node/local_planner_node.cpp node/local_planner_tuning.cpp
-  node/local_plan_messages.cpp
+  node/local_plan_messages.cpp node/local_planner_inputs.cpp
   DEPS rattle_local_planner rattle_estimator rattle_mission)
 
 # The node's settings and live tuning (node/local_planner_tuning.cpp), without a roscore.
@@ -29,4 +29,8 @@ if(NOT RATTLE_CORES_ONLY)
   rattle_add_gtest(rattle_local_planner_node_messages_test
     SOURCES test/test_plan_messages.cpp node/local_plan_messages.cpp
     DEPS rattle_local_planner rattle_node_common)
+  # The node's input checks and solve request (node/local_planner_inputs.cpp), without a roscore.
+  rattle_add_gtest(rattle_local_planner_node_inputs_test
+    SOURCES test/test_node_inputs.cpp node/local_planner_inputs.cpp
+    DEPS rattle_local_planner rattle_node_common rattle_mission)
 endif()

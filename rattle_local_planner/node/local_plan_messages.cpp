@@ -1,6 +1,9 @@
 #include "local_plan_messages.h"
 
+#include <cstdio>
+
 #include "rattle/model/rigid_body.h"
+#include "rattle/model/scenario.h"
 
 namespace rattle {
 namespace local_planner_node {
@@ -72,6 +75,29 @@ visualization_msgs::MarkerArray planMarkers(const rattle::Trajectory& t) {
   arr.markers.push_back(line);
   arr.markers.push_back(nodes);
   return arr;
+}
+
+std::vector<std::pair<std::string, std::string>> diagnosticValues(const local_planner::LocalPlan& plan,
+                                                                   uint32_t plan_id, const std::string& why,
+                                                                   model::InformationWeighting::Mode mode,
+                                                                   double replan_period_s) {
+  char gamma[128];
+  std::snprintf(gamma, sizeof(gamma), "[%.3g, %.3g, %.3g, %.3g]", plan.gamma(0), plan.gamma(1), plan.gamma(2),
+                plan.gamma(3));
+  static const char* kTheta[4] = {"m", "Ixx", "Iyy", "Izz"};
+  std::string off;
+  for (int i = 0; i < 4; ++i) {
+    if (plan.gamma(i) == 0.0) off += std::string(off.empty() ? "" : ", ") + kTheta[i];
+  }
+  return {{"last plan", std::to_string(plan_id) + " (" + why + ")"},
+          {"solver status", toString(plan.status)},
+          {"solver message", plan.message},
+          {"iterations", std::to_string(plan.iterations)},
+          {"solve time (ms)", std::to_string(1e3 * plan.solve_time_s)},
+          {"Gamma", gamma},
+          {"weights off", off.empty() ? "none" : off},
+          {"weighting", model::toString(mode)},
+          {"replan period (s)", std::to_string(replan_period_s)}};
 }
 
 }  // namespace local_planner_node

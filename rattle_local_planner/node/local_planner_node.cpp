@@ -1,5 +1,7 @@
-// rattle_local_planner_node: wiring only. Parameters, subscriptions and message conversion; the
-// planning itself is rattle::local_planner::LocalPlanner.
+// rattle_local_planner_node: wiring only. Parameters, subscriptions, threads; the inputs' checks
+// and the solve's request are local_planner_inputs.h, the output messages local_plan_messages.h,
+// the settings and live tuning local_planner_tuning.h; the planning itself is
+// rattle::local_planner::LocalPlanner.
 //
 // Threads: the ROS callbacks (odometry, estimate, obstacles, global plan, replan timer) run in the
 // ros::spin() thread and only validate and store inputs under `mu_`, then post a replan request.
@@ -8,17 +10,11 @@
 // while a solve is in flight coalesce into one re-plan right after it, with the inputs of that time.
 // Live tuning (dynamic_reconfigure, spin thread) validates a change and leaves it under `mu_`; the
 // worker takes it with the next snapshot (a new planner with the new settings), never mid-solve.
-#include <Eigen/Cholesky>
-#include <boost/thread/recursive_mutex.hpp>
-#include <dynamic_reconfigure/server.h>
 #include <atomic>
 #include <chrono>
-#include <cstdio>
 #include <condition_variable>
-#include <limits>
 #include <memory>
 #include <mutex>
-#include <optional>
 #include <nav_msgs/Odometry.h>
 #include <rattle/EllipsoidObstacleArray.h>
 #include <rattle/LocalPlanInfo.h>
@@ -33,13 +29,14 @@
 #include "rattle/estimator/settings.h"
 #include "rattle/local_planner/local_planner.h"
 #include "rattle/mission/glue.h"
-#include "rattle/model/rigid_body.h"
 #include "rattle/model/scenario.h"
 #include "rattle/msgs/conversions.h"
 #include "rattle/msgs/names.h"
+#include "rattle/msgs/live_tuning.h"
 #include "rattle/msgs/node_support.h"
 #include "rattle/msgs/trajectory_msg.h"
 #include "local_plan_messages.h"
+#include "local_planner_inputs.h"
 #include "local_planner_tuning.h"
 
 namespace rattle {
@@ -50,33 +47,13 @@ using local_planner::LocalPlanner;
 using local_planner::LocalPlannerSettings;
 using local_planner::PlanRequest;
 using local_planner::ReferenceTrajectory;
+using local_planner_node::GlobalPlan;
+using local_planner_node::Snapshot;
 using model::Vec3;
 
 constexpr const char* kNodeName = "local_planner";
 constexpr const char* kInfoTopic = names::kLocalPlanInfo;
 constexpr const char* kWhyGlobalPlan = "new global plan";
-
-/// A validated global plan, immutable once stored (shared between the callbacks and the worker).
-struct GlobalPlan {
-  ReferenceTrajectory ref;
-  model::Trajectory trajectory;  ///< with the plan's inputs, for the fallback segment
-  bool has_attitude{true};
-  rattle::Trajectory msg;
-};
-
-/// The inputs of one solve, copied under the lock when the worker starts it.
-struct Snapshot {
-  std::string why;
-  std::shared_ptr<const GlobalPlan> global;
-  model::State x0{model::State::Zero()};
-  ros::Time stamp;
-  model::Theta theta{model::Theta::Zero()};
-  model::Mat4 covariance{model::Mat4::Identity()};
-  model::World world;
-  model::Vec3 tube_extent_world{model::Vec3::Zero()};
-  double motion_tracked_s{std::numeric_limits<double>::infinity()};
-  std::optional<Vec3> force_max_world;  ///< the tube's executable limit, if its status is fresh
-};
 
 class LocalPlannerNode {
  public:
@@ -102,7 +79,7 @@ class LocalPlannerNode {
         })),
         planner_(std::make_unique<LocalPlanner>(settings_, measurement_)),
         status_(nh, kNodeName, rejects_),
-        reconfigure_(reconfigure_mutex_, pnh) {
+        reconfigure_(pnh) {
     const local_planner_node::NodeSettings& ns = tuning_.current().node;
     replan_period_s_ = ns.replan_period_s;
     max_state_age_s_ = ns.max_state_age_s;
@@ -117,17 +94,8 @@ class LocalPlannerNode {
     info_pub_ = nh.advertise<rattle::LocalPlanInfo>(kInfoTopic, 2, true);
     marker_pub_ = nh.advertise<visualization_msgs::MarkerArray>(names::kLocalPlanMarkers, 2, true);
     status_.publish(timer_, rattle::NodeStatus::WARN, "waiting", "no global plan yet");
-    {
-      // The server starts from the settings file's values (not the .cfg defaults).
-      const rattle::LocalPlannerConfig c = tuning_.toConfig();
-      boost::recursive_mutex::scoped_lock lk(reconfigure_mutex_);
-      reconfigure_.updateConfig(c);
-    }
-    // setCallback calls back at once with the file's values: nothing to change then.
-    reconfigure_.setCallback([this](rattle::LocalPlannerConfig& c, uint32_t) {
-      if (reconfigure_started_) onReconfigure(c);
-      reconfigure_started_ = true;
-    });
+    // Live tuning from the settings file's values (not the .cfg defaults).
+    reconfigure_.start(tuning_.toConfig(), [this](rattle::LocalPlannerConfig& c) { onReconfigure(c); });
     // A respawned planner (same master) numbers its plans on from the last instance's.
     int id_before = 0;
     if (pnh.getParam("checkpoint/plan_id", id_before) && id_before > 0) {
@@ -165,14 +133,8 @@ class LocalPlannerNode {
 
   void onOdom(const nav_msgs::Odometry& m) {
     std::lock_guard<std::mutex> lk(mu_);
-    if (!msgs::allFinite(m)) return rejects_.reject("odometry", "non-finite value");
-    if (m.header.frame_id != world_.frame_id) {
-      return rejects_.reject("odometry", "frame '" + m.header.frame_id + "', expected '" + world_.frame_id + "'");
-    }
-    if (!model::isUnitQuaternion(msgs::fromMsg(m.pose.pose.orientation))) {
-      return rejects_.reject("odometry", "orientation is not a unit quaternion");
-    }
-    std::string why;
+    std::string why = local_planner_node::checkOdometry(m, world_.frame_id);
+    if (!why.empty()) return rejects_.reject("odometry", why);
     if (!msgs::stampPlausible(m.header.stamp, ros::Time::now(), max_state_age_s_, max_state_age_s_, &why)) {
       return rejects_.reject("odometry", why);
     }
@@ -183,19 +145,8 @@ class LocalPlannerNode {
 
   void onEstimate(const rattle::ParameterEstimate& m) {
     std::lock_guard<std::mutex> lk(mu_);
-    if (!msgs::allFinite(m)) return rejects_.reject("estimate", "non-finite value (NaN estimate)");
-    model::Theta th;
-    model::Mat4 P;
-    msgs::fromMsg(m, &th, &P);
-    if ((th.array() <= 0.0).any()) return rejects_.reject("estimate", "non-positive mass or inertia");
-    if ((P - P.transpose()).cwiseAbs().maxCoeff() > 1e-9 * std::max(1.0, P.cwiseAbs().maxCoeff())) {
-      return rejects_.reject("estimate", "covariance is not symmetric");
-    }
-    if (Eigen::LLT<model::Mat4>(P).info() != Eigen::Success) {
-      return rejects_.reject("estimate", "covariance is not positive definite");
-    }
-    theta_ = th;
-    covariance_ = P;
+    const std::string why = local_planner_node::checkEstimate(m, &theta_, &covariance_);
+    if (!why.empty()) return rejects_.reject("estimate", why);
     if (!have_estimate_) first_estimate_stamp_ = m.header.stamp;
     have_estimate_ = true;
   }
@@ -215,15 +166,9 @@ class LocalPlannerNode {
   }
 
   void onObstacles(const rattle::EllipsoidObstacleArray& m) {
-    std::vector<model::Ellipsoid> obs = msgs::fromMsg(m);
     std::lock_guard<std::mutex> lk(mu_);
-    if (!m.header.frame_id.empty() && m.header.frame_id != world_.frame_id) {
-      return rejects_.reject("obstacles", "frame '" + m.header.frame_id + "', expected '" + world_.frame_id + "'");
-    }
-    for (const auto& e : obs) {
-      if (!e.valid()) return rejects_.reject("obstacles", "obstacle '" + e.id + "': " + e.invalidReason());
-    }
-    world_.obstacles = std::move(obs);
+    const std::string why = local_planner_node::checkObstacles(m, world_.frame_id, &world_.obstacles);
+    if (!why.empty()) return rejects_.reject("obstacles", why);
   }
 
   void onGlobalPlan(const rattle::Trajectory& m) {
@@ -233,29 +178,15 @@ class LocalPlannerNode {
       if (global_ && global_->msg.plan_id == m.plan_id && global_->msg.header.stamp == m.header.stamp) return;
     }
     // Parsed outside the lock (the frame is fixed after construction), stored under it.
-    if (m.points.empty()) return reject("global plan", "empty plan");
-    if (!m.header.frame_id.empty() && m.header.frame_id != world_frame_) {
-      return reject("global plan", "frame '" + m.header.frame_id + "', expected '" + world_frame_ + "'");
-    }
     auto g = std::make_shared<GlobalPlan>();
-    std::string why;
-    if (!msgs::fromMsg(m, Eigen::Quaterniond::Identity(), &g->trajectory, &why, &g->has_attitude)) {
-      return reject("global plan", why);
-    }
-    // A plan must be current: not over before now, not starting beyond kPlanFutureS from now.
-    const double t_now = ros::Time::now().toSec();
-    if (g->trajectory.endTime() < t_now) return reject("global plan", "plan ended before now");
-    if (g->trajectory.startTime() > t_now + kPlanFutureS) return reject("global plan", "plan starts too far in the future");
-    g->ref = mission::toReference(g->trajectory);
-    g->msg = m;
+    const std::string why = local_planner_node::checkGlobalPlan(m, world_frame_, ros::Time::now().toSec(), g.get());
+    if (!why.empty()) return rejects_.reject("global plan", why);
     {
       std::lock_guard<std::mutex> lk(mu_);
       global_ = std::move(g);
     }
     request(kWhyGlobalPlan);
   }
-
-  void reject(const std::string& what, const std::string& why) { rejects_.reject(what, why); }
 
   // Live tuning (spin thread): validated by the settings loader; applied by the worker at its next
   // snapshot. A refused change is logged, counted as a rejected input, and the old values stay.
@@ -326,24 +257,8 @@ class LocalPlannerNode {
       lk.unlock();
       status_.publish(timer_, last_level_, "solving", snap.why);
       timer_.start();
-      ReferenceTrajectory ref = snap.global->ref;
-      if (!snap.global->has_attitude) {  // translational plan: hold the current attitude
-        ref.clear();
-        for (size_t i = 0; i < snap.global->ref.size(); ++i) {
-          model::State x = snap.global->ref.states()[i];
-          x.segment<4>(model::kQuat) = snap.x0.segment<4>(model::kQuat);
-          ref.add(snap.global->ref.times()[i], x);
-        }
-      }
-      PlanRequest req;
-      req.t0_s = snap.stamp.toSec();
-      req.x0 = snap.x0;
-      req.theta_hat = snap.theta;
-      req.covariance = snap.covariance;
-      req.reference = &ref;
-      req.world = mission::robustWorld(snap.world, snap.tube_extent_world);
-      req.motion_tracked_s = snap.motion_tracked_s;
-      req.force_max_world = snap.force_max_world;
+      const ReferenceTrajectory ref = local_planner_node::solveReference(*snap.global, snap.x0);
+      const PlanRequest req = local_planner_node::planRequest(snap, &ref);
       LocalPlan plan;
       try {
         plan = planner_->plan(req);
@@ -370,7 +285,8 @@ class LocalPlannerNode {
                  snap.force_max_world ? "tube status" : "no tube status: robot default");
       }
       last_level_ = ok ? rattle::NodeStatus::OK : rattle::NodeStatus::WARN;
-      status_.setState(stateValues(plan, snap.why));
+      status_.setState(local_planner_node::diagnosticValues(plan, plan_id_, snap.why, settings_.weighting.mode,
+                                                         replan_period_s_.load()));
       status_.publish(timer_, last_level_, ok ? "planning" : "fallback", ok ? "" : toString(plan.status));
       lk.lock();
     }
@@ -381,30 +297,6 @@ class LocalPlannerNode {
   LocalPlannerSettings onEmulatedComputer(LocalPlannerSettings s) const {
     s.wall_time_budget_s /= timer_.factor();
     return s;
-  }
-
-  /// The component's own state for /diagnostics: solver status of the last plan, Gamma, weights off.
-  std::vector<std::pair<std::string, std::string>> stateValues(const LocalPlan& plan, const std::string& why) const {
-    char gamma[128];
-    std::snprintf(gamma, sizeof(gamma), "[%.3g, %.3g, %.3g, %.3g]", plan.gamma(0), plan.gamma(1), plan.gamma(2),
-                  plan.gamma(3));
-    static const char* kTheta[4] = {"m", "Ixx", "Iyy", "Izz"};
-    std::string off;
-    for (int i = 0; i < 4; ++i) {
-      if (plan.gamma(i) == 0.0) off += std::string(off.empty() ? "" : ", ") + kTheta[i];
-    }
-    const auto mode = settings_.weighting.mode;
-    return {{"last plan", std::to_string(plan_id_) + " (" + why + ")"},
-            {"solver status", toString(plan.status)},
-            {"solver message", plan.message},
-            {"iterations", std::to_string(plan.iterations)},
-            {"solve time (ms)", std::to_string(1e3 * plan.solve_time_s)},
-            {"Gamma", gamma},
-            {"weights off", off.empty() ? "none" : off},
-            {"weighting", mode == local_planner::CovarWeightSettings::Mode::kNone      ? "none"
-                          : mode == local_planner::CovarWeightSettings::Mode::kFixed ? "fixed"
-                                                                                      : "covariance"},
-            {"replan period (s)", std::to_string(replan_period_s_.load())}};
   }
 
   /// Copies the newest inputs into *s (mu_ held). Returns "" when a solve can start, "-" when
@@ -465,13 +357,10 @@ class LocalPlannerNode {
   // Worker thread only (and the constructor, before the worker starts); replaced under mu_.
   std::unique_ptr<LocalPlanner> planner_;
   msgs::StatusPublisher status_;
-  boost::recursive_mutex reconfigure_mutex_;
-  dynamic_reconfigure::Server<rattle::LocalPlannerConfig> reconfigure_;
-  bool reconfigure_started_{false};  ///< spin thread
+  msgs::LiveTuning<rattle::LocalPlannerConfig> reconfigure_;  ///< spin thread
   model::LoopTimer timer_;
   uint8_t last_level_{rattle::NodeStatus::OK};
   uint32_t plan_id_{0};
-  static constexpr double kPlanFutureS = 10.0;  ///< s; a global plan starting later than this from now is refused
   ros::NodeHandle checkpoint_nh_;  ///< ~checkpoint/plan_id on the parameter server (respawn)
 
   // Shared: guarded by mu_.
