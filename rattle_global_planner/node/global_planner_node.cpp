@@ -8,8 +8,6 @@
 #include <cstdio>
 
 #include <boost/make_shared.hpp>
-#include <boost/thread/recursive_mutex.hpp>
-#include <dynamic_reconfigure/server.h>
 #include <rattle/GlobalPlannerConfig.h>
 #include <yaml-cpp/yaml.h>
 #include <memory>
@@ -32,6 +30,7 @@
 #include "rattle/model/scenario.h"
 #include "rattle/msgs/conversions.h"
 #include "rattle/msgs/names.h"
+#include "rattle/msgs/live_tuning.h"
 #include "rattle/msgs/node_support.h"
 #include "rattle/msgs/trajectory_msg.h"
 
@@ -48,7 +47,7 @@ bool worldFrame(const std::string& frame, const std::string& world) { return fra
 class GlobalPlannerNode {
  public:
   GlobalPlannerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
-      : nh_(nh), status_(nh, kNodeName, rejects_), reconfigure_(reconfigure_mutex_, pnh) {
+      : nh_(nh), status_(nh, kNodeName, rejects_), reconfigure_(pnh) {
     settings_file_ = msgs::requireStringParam(pnh, "settings");
     const std::string scenario_file = msgs::requireStringParam(pnh, "scenario");
     settings_ = msgs::loadOrDie<GlobalPlannerSettings>("global_planner", [&] {
@@ -102,16 +101,11 @@ class GlobalPlannerNode {
     }
     setStatus(rattle::NodeStatus::OK, "waiting", "no goal yet");
     {
-      rattle::GlobalPlannerConfig c;
-      c.time_budget = manager_->timeBudget();
-      boost::recursive_mutex::scoped_lock lk(reconfigure_mutex_);
-      reconfigure_.updateConfig(c);  // the server starts from the settings file's values
+      // Live tuning from the settings file's values (not the .cfg defaults).
+      rattle::GlobalPlannerConfig initial;
+      initial.time_budget = manager_->timeBudget();
+      reconfigure_.start(initial, [this](rattle::GlobalPlannerConfig& c) { onReconfigure(c); });
     }
-    // setCallback calls back at once with the file's values: nothing to change then.
-    reconfigure_.setCallback([this](rattle::GlobalPlannerConfig& c, uint32_t) {
-      if (reconfigure_started_) onReconfigure(c);
-      reconfigure_started_ = true;
-    });
   }
 
  private:
@@ -357,9 +351,7 @@ class GlobalPlannerNode {
   model::LoopTimer timer_;
   msgs::StatusPublisher status_;
   msgs::RejectCounter rejects_;
-  boost::recursive_mutex reconfigure_mutex_;
-  dynamic_reconfigure::Server<rattle::GlobalPlannerConfig> reconfigure_;
-  bool reconfigure_started_{false};
+  msgs::LiveTuning<rattle::GlobalPlannerConfig> reconfigure_;  ///< spin thread
   std::string settings_file_;
   YAML::Node settings_yaml_;  ///< the settings file as parsed at start-up (live tuning patches a copy)
   ros::Publisher plan_pub_, marker_pub_;

@@ -3,8 +3,6 @@
 // Single-threaded (ros::spin). Live tuning (dynamic_reconfigure) of the MPC's and the LQR's weights
 // and the attitude gains is validated at once and applied at the start of the next MPC step (a new
 // tube for the new K, from the last estimate), never during one.
-#include <boost/thread/recursive_mutex.hpp>
-#include <dynamic_reconfigure/server.h>
 #include <geometry_msgs/WrenchStamped.h>
 #include <rattle/TubeMpcConfig.h>
 #include <yaml-cpp/yaml.h>
@@ -26,6 +24,7 @@
 #include "rattle/model/scenario.h"
 #include "rattle/msgs/conversions.h"
 #include "rattle/msgs/names.h"
+#include "rattle/msgs/live_tuning.h"
 #include "rattle/msgs/node_support.h"
 #include "rattle/msgs/trajectory_msg.h"
 #include "rattle/tube_mpc/attitude_control.h"
@@ -42,7 +41,7 @@ namespace tmpc = tube_mpc;
 class TubeMpcNode {
  public:
   TubeMpcNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
-      : nh_(nh), node_status_(nh, "tube_mpc", rejects_), reconfigure_(reconfigure_mutex_, pnh) {
+      : nh_(nh), node_status_(nh, "tube_mpc", rejects_), reconfigure_(pnh) {
     settings_file_ = msgs::requireStringParam(pnh, "settings");
     const std::string scenario_file = msgs::requireStringParam(pnh, "scenario");
     scenario_ =
@@ -84,16 +83,8 @@ class TubeMpcNode {
     mpc_timer_ = nh_.createTimer(ros::Duration(settings_.dt_s), &TubeMpcNode::onMpcTimer, this);
     wrench_timer_ = nh_.createTimer(ros::Duration(1.0 / settings_.wrench_rate_hz), &TubeMpcNode::onWrenchTimer, this);
     ROS_INFO("rattle_tube_mpc_node: %s", settings_.summary().c_str());
-    {
-      const rattle::TubeMpcConfig c = toConfig(settings_);
-      boost::recursive_mutex::scoped_lock lk(reconfigure_mutex_);
-      reconfigure_.updateConfig(c);  // the server starts from the settings file's values
-    }
-    // setCallback calls back at once with the file's values: nothing to change then.
-    reconfigure_.setCallback([this](rattle::TubeMpcConfig& c, uint32_t) {
-      if (reconfigure_started_) onReconfigure(c);
-      reconfigure_started_ = true;
-    });
+    // Live tuning from the settings file's values (not the .cfg defaults).
+    reconfigure_.start(toConfig(settings_), [this](rattle::TubeMpcConfig& c) { onReconfigure(c); });
   }
 
  private:
@@ -443,9 +434,7 @@ class TubeMpcNode {
   msgs::StatusPublisher node_status_;
   msgs::RejectCounter rejects_;
   model::LoopTimer timer_;
-  boost::recursive_mutex reconfigure_mutex_;
-  dynamic_reconfigure::Server<rattle::TubeMpcConfig> reconfigure_;
-  bool reconfigure_started_{false};
+  msgs::LiveTuning<rattle::TubeMpcConfig> reconfigure_;  ///< spin thread
 };
 
 }  // namespace
