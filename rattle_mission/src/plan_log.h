@@ -45,8 +45,8 @@ class PlanLog {
   /// The open plan as flown.
   struct Flown {
     double t0{0.0};
-    model::Theta theta;
-    model::Mat4 P;
+    model::Theta theta{model::Theta::Zero()};
+    model::Mat4 P{model::Mat4::Identity()};
     local_planner::FisherModel fm;
     std::vector<model::State> x;
     std::vector<model::Input> u;
