@@ -129,7 +129,7 @@ TEST(LocalPlannerInputs, GlobalPlanMustBeCurrentInTheWorldFrameAndParse) {
             "plan starts too far in the future");
   EXPECT_EQ(lpn::checkGlobalPlan(planMsg(100.0, true), "world", 100.0 - lpn::kPlanFutureS + 0.5, &other), "");
   rattle::Trajectory broken = planMsg(100.0, true);
-  broken.points[4].pose.position.x = kNaN;
+  broken.points[4].position.x = kNaN;
   lpn::GlobalPlan untouched;
   EXPECT_NE(lpn::checkGlobalPlan(broken, "world", 105.0, &untouched), "");
   EXPECT_TRUE(untouched.ref.empty());
