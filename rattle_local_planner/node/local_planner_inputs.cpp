@@ -52,13 +52,10 @@ std::string checkObstacles(const rattle::EllipsoidObstacleArray& m, const std::s
 }
 
 std::string checkGlobalPlan(const rattle::Trajectory& m, const std::string& frame_id, double t_now_s, GlobalPlan* plan) {
-  if (m.points.empty()) return "empty plan";
-  if (!m.header.frame_id.empty() && m.header.frame_id != frame_id) return wrongFrame(m.header.frame_id, frame_id);
   GlobalPlan g;
-  std::string why;
-  if (!msgs::fromMsg(m, Eigen::Quaterniond::Identity(), &g.trajectory, &why, &g.has_attitude)) return why;
-  if (g.trajectory.endTime() < t_now_s) return "plan ended before now";
-  if (g.trajectory.startTime() > t_now_s + kPlanFutureS) return "plan starts too far in the future";
+  const std::string why =
+      msgs::readCurrentPlan(m, frame_id, t_now_s, Eigen::Quaterniond::Identity(), &g.trajectory, &g.has_attitude);
+  if (!why.empty()) return why;
   g.ref = mission::toReference(g.trajectory);
   g.msg = m;
   *plan = std::move(g);

@@ -21,9 +21,6 @@
 namespace rattle {
 namespace local_planner_node {
 
-/// s; a global plan starting later than this from now is refused.
-constexpr double kPlanFutureS = 10.0;
-
 /// A validated global plan, immutable once stored (shared between the callbacks and the worker).
 struct GlobalPlan {
   local_planner::ReferenceTrajectory ref;
@@ -42,8 +39,9 @@ std::string checkEstimate(const rattle::ParameterEstimate& m, model::Theta* thet
 /// In `frame_id` (or no frame), every ellipsoid valid: then *obstacles.
 std::string checkObstacles(const rattle::EllipsoidObstacleArray& m, const std::string& frame_id,
                            std::vector<model::Ellipsoid>* obstacles);
-/// Not empty, in `frame_id` (or no frame), rows that parse, current at `t_now_s` (not over, not
-/// starting more than kPlanFutureS later): then *plan with its reference.
+/// A current plan by msgs::readCurrentPlan (not empty, in `frame_id` or no frame, rows that parse,
+/// not over at `t_now_s`, not starting more than msgs::kPlanFutureS later): then *plan with its
+/// reference.
 std::string checkGlobalPlan(const rattle::Trajectory& m, const std::string& frame_id, double t_now_s, GlobalPlan* plan);
 
 /// The inputs of one solve, copied under the node's lock when the worker starts it.

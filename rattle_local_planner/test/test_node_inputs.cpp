@@ -124,10 +124,11 @@ TEST(LocalPlannerInputs, GlobalPlanMustBeCurrentInTheWorldFrameAndParse) {
   EXPECT_EQ(lpn::checkGlobalPlan(rattle::Trajectory(), "world", 105.0, &other), "empty plan");
   EXPECT_EQ(lpn::checkGlobalPlan(planMsg(100.0, true, "map"), "world", 105.0, &other),
             "frame 'map', expected 'world'");
-  EXPECT_EQ(lpn::checkGlobalPlan(planMsg(100.0, true), "world", 110.5, &other), "plan ended before now");
-  EXPECT_EQ(lpn::checkGlobalPlan(planMsg(100.0, true), "world", 100.0 - lpn::kPlanFutureS - 0.5, &other),
-            "plan starts too far in the future");
-  EXPECT_EQ(lpn::checkGlobalPlan(planMsg(100.0, true), "world", 100.0 - lpn::kPlanFutureS + 0.5, &other), "");
+  EXPECT_EQ(lpn::checkGlobalPlan(planMsg(100.0, true), "world", 110.5, &other),
+            "plan ended before now (0.500000 s ago)");
+  EXPECT_EQ(lpn::checkGlobalPlan(planMsg(100.0, true), "world", 100.0 - msgs::kPlanFutureS - 0.5, &other),
+            "plan starts too far in the future (10.500000 s)");
+  EXPECT_EQ(lpn::checkGlobalPlan(planMsg(100.0, true), "world", 100.0 - msgs::kPlanFutureS + 0.5, &other), "");
   rattle::Trajectory broken = planMsg(100.0, true);
   broken.points[4].position.x = kNaN;
   lpn::GlobalPlan untouched;

@@ -68,5 +68,23 @@ bool fromMsg(const rattle::Trajectory& m, const Eigen::Quaterniond& attitude_if_
   return trajectory->valid(why);
 }
 
+std::string readCurrentPlan(const rattle::Trajectory& m, const std::string& world_frame, double t_now_s,
+                            const Eigen::Quaterniond& attitude_if_none, model::Trajectory* trajectory,
+                            bool* has_attitude) {
+  if (m.points.empty()) return "empty plan";
+  if (!m.header.frame_id.empty() && m.header.frame_id != world_frame) {
+    return "frame '" + m.header.frame_id + "', expected '" + world_frame + "'";
+  }
+  std::string why;
+  if (!fromMsg(m, attitude_if_none, trajectory, &why, has_attitude)) return why;
+  if (trajectory->endTime() < t_now_s) {
+    return "plan ended before now (" + std::to_string(t_now_s - trajectory->endTime()) + " s ago)";
+  }
+  if (trajectory->startTime() > t_now_s + kPlanFutureS) {
+    return "plan starts too far in the future (" + std::to_string(trajectory->startTime() - t_now_s) + " s)";
+  }
+  return "";
+}
+
 }  // namespace msgs
 }  // namespace rattle

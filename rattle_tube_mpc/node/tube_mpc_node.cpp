@@ -200,27 +200,11 @@ class TubeMpcNode {
     // A plan received again (republished, or a relay's repeat) changes nothing.
     std::pair<uint32_t, ros::Time>& last = local ? last_local_ : last_global_;
     if (!last.second.isZero() && last.first == m.plan_id && last.second == m.header.stamp) return;
-    if (!m.header.frame_id.empty() && m.header.frame_id != world_frame_) {
-      rejects_.reject(what, "frame '" + m.header.frame_id + "', expected '" + world_frame_ + "'");
-      return;
-    }
     tmpc::Plan p;
-    std::string why;
-    const Eigen::Quaterniond q_default = selector_.select(ros::Time::now().toSec()).hold.q_world_body;
-    if (!msgs::fromMsg(m, q_default, &p, &why)) {
-      rejects_.reject(what, why);
-      return;
-    }
-    // A plan must be current: not over before now, not starting beyond kPlanFutureS from now.
     const double t_now = ros::Time::now().toSec();
-    if (p.endTime() < t_now) {
-      rejects_.reject(what, "plan ended before now (" + std::to_string(t_now - p.endTime()) + " s ago)");
-      return;
-    }
-    if (p.startTime() > t_now + kPlanFutureS) {
-      rejects_.reject(what, "plan starts too far in the future (" + std::to_string(p.startTime() - t_now) + " s)");
-      return;
-    }
+    const Eigen::Quaterniond q_default = selector_.select(t_now).hold.q_world_body;
+    const std::string why = msgs::readCurrentPlan(m, world_frame_, t_now, q_default, &p);
+    if (!why.empty()) return rejects_.reject(what, why);
     // Just (re)started: the latched local plan is the newest reference the robot was flying; the
     // latched global plan delivered with it must not replace it (it would pull the robot back onto
     // the global path). Later a new global plan (a replan) takes over as designed.
@@ -398,7 +382,6 @@ class TubeMpcNode {
     return "unknown";
   }
 
-  static constexpr double kPlanFutureS = 10.0;  ///< s; a plan starting later than this from now is refused
   static constexpr double kStartupS = 2.0;      ///< wall s after start in which latched plans are delivered
   const ros::WallTime started_{ros::WallTime::now()};
   ros::NodeHandle nh_;

@@ -34,5 +34,16 @@ rattle::Trajectory toMsg(const model::Trajectory& trajectory, double stamp_s, co
 bool fromMsg(const rattle::Trajectory& m, const Eigen::Quaterniond& attitude_if_none, model::Trajectory* trajectory,
              std::string* why, bool* has_attitude = nullptr);
 
+/// s; a plan whose first row lies further than this ahead of now is refused by the nodes that fly it.
+constexpr double kPlanFutureS = 10.0;
+
+/// A plan to fly from now (the local planner's and the tube MPC's input): not empty, in
+/// `world_frame` (or no frame), rows that fromMsg reads, not over before `t_now_s` and not
+/// starting more than kPlanFutureS after it. Returns "" with *trajectory (and *has_attitude)
+/// filled, else why the plan is refused.
+std::string readCurrentPlan(const rattle::Trajectory& m, const std::string& world_frame, double t_now_s,
+                            const Eigen::Quaterniond& attitude_if_none, model::Trajectory* trajectory,
+                            bool* has_attitude = nullptr);
+
 }  // namespace msgs
 }  // namespace rattle
