@@ -3,8 +3,6 @@
 // Single-threaded (ros::spin). Live tuning (dynamic_reconfigure) of the MPC's and the LQR's weights
 // and the attitude gains is validated at once and applied at the start of the next MPC step (a new
 // tube for the new K, from the last estimate), never during one.
-#include <boost/thread/recursive_mutex.hpp>
-#include <dynamic_reconfigure/server.h>
 #include <geometry_msgs/WrenchStamped.h>
 #include <rattle/TubeMpcConfig.h>
 #include <yaml-cpp/yaml.h>
@@ -26,6 +24,7 @@
 #include "rattle/model/scenario.h"
 #include "rattle/msgs/conversions.h"
 #include "rattle/msgs/names.h"
+#include "rattle/msgs/live_tuning.h"
 #include "rattle/msgs/node_support.h"
 #include "rattle/msgs/trajectory_msg.h"
 #include "rattle/tube_mpc/attitude_control.h"
@@ -42,7 +41,7 @@ namespace tmpc = tube_mpc;
 class TubeMpcNode {
  public:
   TubeMpcNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
-      : nh_(nh), node_status_(nh, "tube_mpc", rejects_), reconfigure_(reconfigure_mutex_, pnh) {
+      : nh_(nh), node_status_(nh, "tube_mpc", rejects_), reconfigure_(pnh) {
     settings_file_ = msgs::requireStringParam(pnh, "settings");
     const std::string scenario_file = msgs::requireStringParam(pnh, "scenario");
     scenario_ =
@@ -84,16 +83,8 @@ class TubeMpcNode {
     mpc_timer_ = nh_.createTimer(ros::Duration(settings_.dt_s), &TubeMpcNode::onMpcTimer, this);
     wrench_timer_ = nh_.createTimer(ros::Duration(1.0 / settings_.wrench_rate_hz), &TubeMpcNode::onWrenchTimer, this);
     ROS_INFO("rattle_tube_mpc_node: %s", settings_.summary().c_str());
-    {
-      const rattle::TubeMpcConfig c = toConfig(settings_);
-      boost::recursive_mutex::scoped_lock lk(reconfigure_mutex_);
-      reconfigure_.updateConfig(c);  // the server starts from the settings file's values
-    }
-    // setCallback calls back at once with the file's values: nothing to change then.
-    reconfigure_.setCallback([this](rattle::TubeMpcConfig& c, uint32_t) {
-      if (reconfigure_started_) onReconfigure(c);
-      reconfigure_started_ = true;
-    });
+    // Live tuning from the settings file's values (not the .cfg defaults).
+    reconfigure_.start(toConfig(settings_), [this](rattle::TubeMpcConfig& c) { onReconfigure(c); });
   }
 
  private:
@@ -209,27 +200,11 @@ class TubeMpcNode {
     // A plan received again (republished, or a relay's repeat) changes nothing.
     std::pair<uint32_t, ros::Time>& last = local ? last_local_ : last_global_;
     if (!last.second.isZero() && last.first == m.plan_id && last.second == m.header.stamp) return;
-    if (!m.header.frame_id.empty() && m.header.frame_id != world_frame_) {
-      rejects_.reject(what, "frame '" + m.header.frame_id + "', expected '" + world_frame_ + "'");
-      return;
-    }
     tmpc::Plan p;
-    std::string why;
-    const Eigen::Quaterniond q_default = selector_.select(ros::Time::now().toSec()).hold.q_world_body;
-    if (!msgs::fromMsg(m, q_default, &p, &why)) {
-      rejects_.reject(what, why);
-      return;
-    }
-    // A plan must be current: not over before now, not starting beyond kPlanFutureS from now.
     const double t_now = ros::Time::now().toSec();
-    if (p.endTime() < t_now) {
-      rejects_.reject(what, "plan ended before now (" + std::to_string(t_now - p.endTime()) + " s ago)");
-      return;
-    }
-    if (p.startTime() > t_now + kPlanFutureS) {
-      rejects_.reject(what, "plan starts too far in the future (" + std::to_string(p.startTime() - t_now) + " s)");
-      return;
-    }
+    const Eigen::Quaterniond q_default = selector_.select(t_now).hold.q_world_body;
+    const std::string why = msgs::readCurrentPlan(m, world_frame_, t_now, q_default, &p);
+    if (!why.empty()) return rejects_.reject(what, why);
     // Just (re)started: the latched local plan is the newest reference the robot was flying; the
     // latched global plan delivered with it must not replace it (it would pull the robot back onto
     // the global path). Later a new global plan (a replan) takes over as designed.
@@ -407,7 +382,6 @@ class TubeMpcNode {
     return "unknown";
   }
 
-  static constexpr double kPlanFutureS = 10.0;  ///< s; a plan starting later than this from now is refused
   static constexpr double kStartupS = 2.0;      ///< wall s after start in which latched plans are delivered
   const ros::WallTime started_{ros::WallTime::now()};
   ros::NodeHandle nh_;
@@ -443,9 +417,7 @@ class TubeMpcNode {
   msgs::StatusPublisher node_status_;
   msgs::RejectCounter rejects_;
   model::LoopTimer timer_;
-  boost::recursive_mutex reconfigure_mutex_;
-  dynamic_reconfigure::Server<rattle::TubeMpcConfig> reconfigure_;
-  bool reconfigure_started_{false};
+  msgs::LiveTuning<rattle::TubeMpcConfig> reconfigure_;  ///< spin thread
 };
 
 }  // namespace
