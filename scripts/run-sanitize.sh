@@ -1,42 +1,90 @@
 #!/usr/bin/env bash
-# make sanitize: the ROS-free cores and their gtests built with AddressSanitizer and
-# UndefinedBehaviorSanitizer (plain CMake, RATTLE_CORES_ONLY) in their own build directory
-# .ws/sanitize, then every gtest run under them; any report fails its test. The last line is
-# `N passed, M failed` as for `make test`. RATTLE_SANITIZE_JOBS parallel compile jobs (default 1).
-# The nodes and rostests are not part of it (they need the catkin build; see docs/reliability.md).
+# make sanitize: the whole package (cores, nodes, gtests) built with AddressSanitizer and
+# UndefinedBehaviorSanitizer in its own catkin workspace .ws/sanitize (never the one of
+# `make build`), then every gtest and rostest run on it; the last line is `N passed, M failed` as
+# for `make test`, counting every sanitizer report as one more failure.
+#
+# Practical on a loaded 2-core machine: -O1 -g1 (about half the compile time of -O3 -g, the
+# sanitizers' usual optimisation level), only what the tests run (nodes, gtests, the runner,
+# messages; no benchmark), a persistent build directory (a second run recompiles only what
+# changed) and ccache when installed. RATTLE_SANITIZE_JOBS compile jobs (default 1).
+#
+# Reports: every instrumented process (gtest, node, runner) writes its ASan / LSan / UBSan report
+# to .ws/sanitize/reports/<tool>.<pid> (a node's report never reaches rostest otherwise: it is
+# printed when roslaunch stops the node, after the test has passed). halt_on_error ends the
+# process at its first report, so a gtest with a report has no result file or a failed one.
+# RATTLE_SANITIZE_TESTS=gtest runs only the gtests.
 set -uo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 export PATH="/usr/bin:$PATH"
-build="$root/.ws/sanitize"
-results="$build/test_results"
-flags="-fsanitize=address,undefined -fno-sanitize=vptr -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
+ws="$root/.ws/sanitize"
+reports="$ws/reports"
+jobs="${RATTLE_SANITIZE_JOBS:-1}"
+what="${RATTLE_SANITIZE_TESTS:-all}"
 start=$(date +%s)
-mkdir -p "$root/.ws"
-echo "[sanitize] configuring $build (ASan + UBSan, RelWithDebInfo)"
-if ! cmake -S "$root" -B "$build" -DRATTLE_CORES_ONLY=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-     -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_C_FLAGS="$flags" \
-     -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
-     -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=address,undefined" > "$build.configure.log" 2>&1; then
-  echo "[sanitize] configure failed (see $build.configure.log)"; echo "0 passed, 1 failed"; exit 1
+mkdir -p "$ws/src"
+if [ ! -e "$ws/src/rattle" ]; then ln -s "$root" "$ws/src/rattle"; fi
+# shellcheck disable=SC1091
+source /usr/share/catkin/setup.bash 2>/dev/null || true
+
+san="-fsanitize=address,undefined -fno-sanitize=vptr -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
+launcher=()
+if command -v ccache > /dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache); fi
+cmake_args=(-DCMAKE_BUILD_TYPE=Sanitize -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCATKIN_ENABLE_TESTING=ON
+  "-DCMAKE_CXX_FLAGS_SANITIZE=-O1 -g1 $san" "-DCMAKE_C_FLAGS_SANITIZE=-O1 -g1 $san"
+  "-DCMAKE_EXE_LINKER_FLAGS_SANITIZE=-fsanitize=address,undefined"
+  "-DCMAKE_SHARED_LINKER_FLAGS_SANITIZE=-fsanitize=address,undefined" "${launcher[@]}")
+
+cd "$ws"
+echo "[sanitize] configuring $ws (ASan + UBSan, -O1 -g1${launcher:+, ccache})"
+if [ ! -e "$ws/src/CMakeLists.txt" ]; then ln -s /usr/share/catkin/cmake/toplevel.cmake "$ws/src/CMakeLists.txt"; fi
+if ! cmake -S "$ws/src" -B "$ws/build" "${cmake_args[@]}" -DCATKIN_DEVEL_PREFIX="$ws/devel" \
+     -DCMAKE_INSTALL_PREFIX="$ws/install" -G "Unix Makefiles" > "$ws/configure.log" 2>&1; then
+  echo "[sanitize] configure failed (see $ws/configure.log)"; echo "0 passed, 1 failed"; exit 1
 fi
-if ! cmake --build "$build" -j "${RATTLE_SANITIZE_JOBS:-1}" -- --no-print-directory > "$build/build.log" 2>&1; then
-  echo "[sanitize] build failed (see $build/build.log)"; echo "0 passed, 1 failed"; exit 1
+# What the tests run: the nodes the launch files start, the runner, every gtest, the messages and
+# the dynamic_reconfigure modules for the Python test nodes. No benchmark.
+nodes=$(grep -ho 'type="rattle_[a-z_]*_node"' "$root"/launch/*.launch "$root"/test/*.test "$root"/test/*.launch \
+  | sed 's/type="\(.*\)"/\1/' | sort -u)
+targets=($nodes rattle_mission_app rattle_generate_messages rattle_gencfg tests)
+echo "[sanitize] building ${targets[*]} (-j$jobs)"
+bstart=$(date +%s)
+if ! nice -n 10 make -C "$ws/build" -j"$jobs" "${targets[@]}" > "$ws/build.log" 2>&1; then
+  echo "[sanitize] build failed (see $ws/build.log)"; echo "0 passed, 1 failed"; exit 1
 fi
-rm -rf "$results"
-mkdir -p "$results"
-# halt_on_error: the first report ends the test (no XML: counted as a failure below).
-export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0:strict_string_checks=1"
-export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-echo "[sanitize] running the gtests"
-ctest --test-dir "$build" --timeout "${RATTLE_SANITIZE_TEST_TIMEOUT:-1800}" --output-on-failure > "$build/test.log" 2>&1
-grep -E '^ *[0-9]+/[0-9]+ Test|tests passed|tests failed' "$build/test.log"
-extra=0
-for t in $(ctest --test-dir "$build" -N | sed -n 's/^ *Test *#[0-9]*: *//p'); do
-  if [ ! -s "$results/$t.xml" ]; then
-    echo "FAILED $t: no result file (sanitizer report, crash or timeout: see $build/test.log)"
-    extra=$((extra + 1))
+echo "[sanitize] built in $(( $(date +%s) - bstart )) s"
+
+# shellcheck disable=SC1091
+set +u; source "$ws/devel/setup.bash"; set -u
+results="$ws/build/test_results"
+rm -rf "$results" "$reports"
+mkdir -p "$results" "$reports"
+export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0:strict_string_checks=1:log_path=$reports/asan"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:log_path=$reports/ubsan"
+export LSAN_OPTIONS="log_path=$reports/lsan"
+export RATTLE_SOURCE_DIR="$root"
+tstart=$(date +%s)
+if [ "$what" = gtest ]; then
+  echo "[sanitize] running the gtests"
+  for t in "$ws"/devel/lib/rattle/*_test; do
+    n=$(basename "$t")
+    "$t" --gtest_output="xml:$results/gtest-$n.xml" > "$ws/gtest-$n.log" 2>&1 || echo "FAILED $n (see $ws/gtest-$n.log)"
+  done
+else
+  echo "[sanitize] running the gtests and rostests"
+  if ! make -C "$ws/build" run_tests -j1 > "$ws/test.log" 2>&1; then
+    echo "[sanitize] 'make run_tests' reported an error (see $ws/test.log)"
   fi
+  grep -E '^\[ROSTEST\]|^\[Testcase|SUMMARY|^ \* RESULT' "$ws/test.log" | tail -n 200
+fi
+echo "[sanitize] tests ran in $(( $(date +%s) - tstart )) s"
+# One failure per process that reported (the files are named <tool>.<pid>).
+extra=0
+for f in "$reports"/*; do
+  [ -s "$f" ] || continue
+  extra=$((extra + 1))
+  echo "SANITIZER REPORT $f: $(grep -m1 -E 'ERROR: (Address|Leak)Sanitizer|runtime error:' "$f")"
+  grep -m3 -E '^ +#[0-9]+ 0x[0-9a-f]+ in .*rattle' "$f" | sed 's/^/    /'
 done
-grep -E 'ERROR: AddressSanitizer|runtime error:|ERROR: LeakSanitizer' "$build/test.log" | sort | uniq -c | head -20
-echo "[sanitize] finished in $(( $(date +%s) - start )) s (log: $build/test.log)"
+echo "[sanitize] finished in $(( $(date +%s) - start )) s (logs: $ws/*.log, reports: $reports)"
 python3 "$root/scripts/count_tests.py" "$results" --extra-failures "$extra"
