@@ -28,7 +28,11 @@ gating:
   probability: 0.9999                     # chi-square quantile of the NIS gate (dof = block size)
 
 buffer:
-  window: 0.25                            # s, delivery may be shuffled within this window
+  window: 0.25                            # s, reorder margin: an event is processed once it is this much
+                                          # plus the observed lateness older than the newest stamp
+  max_window: 1.0                         # s, largest window (a stream lagging the others by up to 0.75 s,
+                                          # e.g. odometry on a 200 ms link, is still processed in order)
+  lateness_memory: 10.0                   # s, time constant of the observed lateness peak (stamp time)
   capacity: 512                           # events
   max_forward_jump: 2.0                   # s, a stamp further ahead of the newest is a clock jump
   resync_after_jumps: 20                  # consecutive clock-jump / too-old samples before re-synchronising

@@ -40,7 +40,11 @@ line per case, `test/reliability_record.py`) during `make test`; do not edit by 
   rewritten at each publication), the planners plan again from the robot's state and number their plans on, the controller
   holds where the robot is until it has a plan.
 - **Lossy link** (`scripts/fault_relay.py`, seeded): the global planner republishes its plan every
-  2 s; consumers skip a plan they already have.
+  2 s; consumers skip a plan they already have. The estimator's reorder window follows the observed
+  lateness of each input (`buffer.window` plus its recent peak, at most `buffer.max_window`), so the
+  odometry delayed behind the IMU is processed in order instead of being refused as too old. The
+  local planner does not republish: after a dropped local plan the controller holds at the end of
+  the last plan it has until the next one arrives (up to one replan period, 12 s).
 - **Odometry lost**: once older than `inputs.odom_timeout` the controller commands zero wrench (the
   robot coasts: near an obstacle that is a collision risk, so the restart test loses the odometry
   in the start hold); a late odometry is predicted to now with the last force.

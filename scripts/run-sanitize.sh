@@ -49,7 +49,7 @@ nodes=$(grep -ho 'type="rattle_[a-z_]*_node"' "$root"/launch/*.launch "$root"/te
 targets=($nodes rattle_mission_app rattle_generate_messages rattle_gencfg tests)
 echo "[sanitize] building ${targets[*]} (-j$jobs)"
 bstart=$(date +%s)
-if ! nice -n 10 make -C "$ws/build" -j"$jobs" "${targets[@]}" > "$ws/build.log" 2>&1; then
+if ! make -C "$ws/build" -j"$jobs" "${targets[@]}" > "$ws/build.log" 2>&1; then
   echo "[sanitize] build failed (see $ws/build.log)"; echo "0 passed, 1 failed"; exit 1
 fi
 echo "[sanitize] built in $(( $(date +%s) - bstart )) s"

@@ -231,6 +231,9 @@ void EstimatorNode::reportState(const EstimateSnapshot& s) {
   const EstimatorCounters& c = est_->counters();
   v.emplace_back("measurements used", std::to_string(c.measurementsUsed()));
   v.emplace_back("measurements gated", std::to_string(c.measurementsRejected()));
+  v.emplace_back("refused as too old (behind the reorder window)", std::to_string(c.rejected_too_old));
+  v.emplace_back("reorder window (s)", num(est_->reorderWindow()));
+  v.emplace_back("lateness peak / max (s)", num(est_->latenessPeak()) + " / " + num(est_->maxLateness()));
   v.emplace_back("NIS window mean (odometry)", num(mean(odom_nis_window_)));
   v.emplace_back("NIS window mean (imu)", num(mean(imu_nis_window_)));
   if (have_truth_) {

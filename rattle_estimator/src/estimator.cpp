@@ -69,6 +69,7 @@ InputStatus Estimator::admit(double t, Type type, bool finite, bool valid, Event
     ++counters_.rejected_invalid;
     return InputStatus::kInvalid;
   }
+  if (have_newest_ && t < newest_) noteLateness(newest_ - t);
   if (t <= released_until_) {
     // A persistent run of old stamps means the clock went back (e.g. a restarted simulation).
     if (++consecutive_too_old_ < settings_.resync_after_jumps) {
@@ -108,9 +109,13 @@ InputStatus Estimator::admit(double t, Type type, bool finite, bool valid, Event
   }
   const bool in_order = pos == buffer_.end();
   buffer_.insert(pos, *ev);
-  if (!have_newest_ || t > newest_) newest_ = t;
+  if (!have_newest_ || t > newest_) {
+    // The lateness peak decays with the stamp time that passes.
+    if (have_newest_) lateness_peak_ *= std::exp(-(t - newest_) / settings_.lateness_memory_s);
+    newest_ = t;
+  }
   have_newest_ = true;
-  releaseUpTo(newest_ - settings_.buffer_window_s);
+  releaseUpTo(newest_ - reorderWindow());
   // The twin follows every event at once while they come in order; otherwise it is rebuilt.
   if (twin_valid_ && in_order && t >= twin_last_t_) {
     UpdateResult ignored;
@@ -120,6 +125,16 @@ InputStatus Estimator::admit(double t, Type type, bool finite, bool valid, Event
     twin_valid_ = false;
   }
   return InputStatus::kAccepted;
+}
+
+void Estimator::noteLateness(double lateness) {
+  // A sample later than the largest window could never be processed in order: it does not widen it.
+  if (lateness <= settings_.buffer_max_window_s) lateness_peak_ = std::max(lateness_peak_, lateness);
+  max_lateness_ = std::max(max_lateness_, lateness);
+}
+
+double Estimator::reorderWindow() const {
+  return std::min(settings_.buffer_max_window_s, settings_.buffer_window_s + lateness_peak_);
 }
 
 void Estimator::releaseUpTo(double t) {
@@ -260,6 +275,7 @@ void Estimator::resync() {
   twin_valid_ = false;
   have_newest_ = false;
   released_until_ = -std::numeric_limits<double>::infinity();
+  lateness_peak_ = 0.0;
   consecutive_jumps_ = 0;
   consecutive_too_old_ = 0;
   ++counters_.resyncs;

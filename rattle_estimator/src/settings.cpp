@@ -52,6 +52,8 @@ EstimatorSettings EstimatorSettings::load(const std::string& file) {
 
   const ConfigNode b = root["buffer"];
   s.buffer_window_s = b.getPositive("window");
+  s.buffer_max_window_s = b.getPositive("max_window");
+  s.lateness_memory_s = b.getPositive("lateness_memory");
   s.buffer_capacity = b.getInt("capacity");
   s.max_forward_jump_s = b.getPositive("max_forward_jump");
   s.resync_after_jumps = b.getInt("resync_after_jumps");
@@ -105,8 +107,14 @@ void EstimatorSettings::validate(const std::string& file) const {
   if (buffer_capacity < 16 || buffer_capacity > 100000) {
     fail("buffer.capacity", "an integer in [16, 100000]", std::to_string(buffer_capacity));
   }
-  if (!(max_forward_jump_s > buffer_window_s)) {
-    fail("buffer.max_forward_jump", "a time larger than buffer.window", num(max_forward_jump_s));
+  if (!(buffer_max_window_s >= buffer_window_s && buffer_max_window_s <= 5.0)) {
+    fail("buffer.max_window", "a time in [buffer.window, 5] s", num(buffer_max_window_s));
+  }
+  if (!(lateness_memory_s > 0.0 && lateness_memory_s <= 600.0)) {
+    fail("buffer.lateness_memory", "a time in (0, 600] s", num(lateness_memory_s));
+  }
+  if (!(max_forward_jump_s > buffer_max_window_s)) {
+    fail("buffer.max_forward_jump", "a time larger than buffer.max_window", num(max_forward_jump_s));
   }
   if (resync_after_jumps < 1) fail("buffer.resync_after_jumps", "an integer >= 1", std::to_string(resync_after_jumps));
   if (!(max_step_s > 0.0 && max_step_s <= 0.5)) fail("integration.max_step", "a time in (0, 0.5] s", num(max_step_s));
@@ -165,7 +173,7 @@ std::string EstimatorSettings::summary() const {
   os << "theta0=[" << theta0.transpose() << "] var0=[" << variance0.transpose() << "] sigma(att,v,w,a)=("
      << attitude_sigma << ", " << velocity_sigma << ", " << omega_sigma << ", " << accel_sigma
      << ") channels(odom_w,imu_w,imu_a)=(" << use_odom_omega << use_imu_omega << use_imu_accel
-     << ") gate=" << (gating_enabled ? num(gate_probability) : std::string("off")) << " window=" << buffer_window_s
+     << ") gate=" << (gating_enabled ? num(gate_probability) : std::string("off")) << " window=" << buffer_window_s << "-" << buffer_max_window_s
      << " s publish=" << publish_rate_hz << " Hz";
   return os.str();
 }

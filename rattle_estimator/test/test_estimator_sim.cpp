@@ -3,7 +3,9 @@
 // saturation. (NEES over 50 seeds: test_estimator_nees.cpp.)
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <random>
 
 #include "rattle/estimator/consistency.h"
 #include "sim_run.h"
@@ -60,10 +62,57 @@ TEST(EstimatorWithSimulator, OutOfOrderDeliveryGivesTheOrderedEstimate) {
   // Processing in arrival order instead (no buffer) is measurably different: the buffer matters.
   EstimatorSettings no_buffer = settings;
   no_buffer.buffer_window_s = 1e-6;
+  no_buffer.buffer_max_window_s = 1e-6;  // a fixed window: no adaptation to the observed lateness
   Estimator naive(no_buffer);
   const int refused = feed(naive, shuffled(events, 0.2, 1));
   EXPECT_GT(refused, 1000);  // late samples are now older than what was processed
   EXPECT_NE(naive.snapshot().theta, ordered.snapshot().theta);
+}
+
+// Odometry on a slower link than the IMU and the applied wrench (a relay with 300-400 ms of
+// latency, beyond the 0.25 s reorder margin): with a fixed window most of it arrives behind what
+// was already processed and is refused; the window that follows the observed lateness keeps all
+// but the first samples and gives the estimate of ordered delivery.
+TEST(EstimatorWithSimulator, LaggingOdometryStreamWidensTheWindowInsteadOfBeingRefused) {
+  const model::Scenario sc = loadScenario();
+  const EstimatorSettings settings = scenarioSettings(sc);
+  ASSERT_LT(settings.buffer_window_s, 0.3);
+  ASSERT_GT(settings.buffer_max_window_s, 0.4 + settings.buffer_window_s);
+  const std::vector<Recorded> events = simulate(sc, 5, Manoeuvre{});
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> jitter(0.0, 0.1);
+  std::vector<std::pair<double, size_t>> arrival;
+  size_t odom = 0;
+  for (size_t i = 0; i < events.size(); ++i) {
+    const bool is_odom = events[i].kind == Recorded::Kind::kOdom;
+    odom += is_odom;
+    arrival.emplace_back(events[i].t + (is_odom ? 0.3 + jitter(rng) : 0.0), i);
+  }
+  std::sort(arrival.begin(), arrival.end());
+  std::vector<Recorded> late;
+  for (const auto& a : arrival) late.push_back(events[a.second]);
+
+  Estimator ordered(settings);
+  ASSERT_EQ(feed(ordered, events), 0);
+  EstimatorSettings fixed = settings;
+  fixed.buffer_max_window_s = fixed.buffer_window_s;
+  Estimator fixed_window(fixed), adaptive(settings);
+  const int refused_fixed = feed(fixed_window, late);
+  const int refused_adaptive = feed(adaptive, late);
+  std::printf("[estimator] odometry 300-400 ms late: refused %d of %zu with a fixed %.2f s window, %d with the "
+              "adaptive one (window %.3f s, max lateness %.3f s)\n", refused_fixed, odom, fixed.buffer_window_s,
+              refused_adaptive, adaptive.reorderWindow(), adaptive.maxLateness());
+  EXPECT_GT(refused_fixed, static_cast<int>(odom / 2));
+  EXPECT_EQ(static_cast<uint64_t>(refused_fixed), fixed_window.counters().rejected_too_old);
+  // Only samples before the lateness was first seen (at most 0.4 s of odometry) are refused.
+  EXPECT_LE(refused_adaptive, static_cast<int>(0.4 * sc.sensor_noise.rate_hz) + 1);
+  EXPECT_GT(adaptive.reorderWindow(), 0.3 + settings.buffer_window_s);
+  EXPECT_LE(adaptive.reorderWindow(), settings.buffer_max_window_s);
+  const model::Theta d = adaptive.snapshot().theta - ordered.snapshot().theta;
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_LE(std::fabs(d(i)), 0.1 * std::sqrt(ordered.snapshot().covariance(i, i))) << "param " << i;
+  }
+  EXPECT_GE(adaptive.counters().odom_used + adaptive.counters().odom_gated + refused_adaptive, odom);
 }
 
 TEST(EstimatorWithSimulator, AppliedWrenchBeatsCommandedUnderSaturation) {

@@ -5,9 +5,12 @@
 ///
 /// Odometry, IMU and applied-wrench samples may arrive out of order. Each is checked (finite,
 /// unit quaternion, not older than what was already processed, not a duplicate, no clock jump)
-/// and inserted by stamp. An event is processed once it is `buffer_window_s` older than the newest
+/// and inserted by stamp. An event is processed once it is reorderWindow() older than the newest
 /// stamp received (or on flush()), so delivery shuffled within the window gives exactly the result
-/// of ordered delivery. At equal stamps measurements are processed before a wrench change: a
+/// of ordered delivery. The window is `buffer_window_s` plus the recent peak of the observed
+/// lateness (how far behind the newest stamp a sample arrives: a stream on a slower link), at most
+/// `buffer_max_window_s`: a stream that lags the others by a steady latency is processed in order
+/// instead of being refused as too old. At equal stamps measurements are processed before a wrench change: a
 /// sample at t was produced under the wrench held up to t.
 /// A wrench change takes effect at its own stamp: the prediction to the next measurement
 /// integrates piecewise over every wrench segment in between.
@@ -101,6 +104,12 @@ class Estimator {
   double lastOdomNis() const { return last_odom_nis_; }
   double lastImuNis() const { return last_imu_nis_; }
   size_t buffered() const { return buffer_.size(); }
+  /// s, the current reorder window: buffer_window_s + the lateness peak, at most buffer_max_window_s.
+  double reorderWindow() const;
+  /// s, the decaying peak of the observed lateness the window follows.
+  double latenessPeak() const { return lateness_peak_; }
+  /// s, the largest lateness observed since construction (also of samples refused as too old).
+  double maxLateness() const { return max_lateness_; }
 
  private:
   enum class Type : uint8_t { kOdom = 0, kImu = 1, kWrench = 2 };
@@ -131,6 +140,7 @@ class Estimator {
   static bool before(const Event& a, const Event& b) { return a.t < b.t || (a.t == b.t && a.type < b.type); }
   InputStatus admit(double t, Type type, bool finite, bool valid, Event* ev);
   void releaseUpTo(double t);
+  void noteLateness(double lateness);
   void process(const Event& ev);
   /// Predicts `cand` to t through the track's pending wrench changes; returns the wrench in effect at t.
   static model::Input predictThrough(const Track& tr, ParameterEkf* cand, double t, size_t* consumed);
@@ -149,6 +159,8 @@ class Estimator {
   double newest_{0.0};
   bool have_newest_{false};
   double released_until_{-1e300};
+  double lateness_peak_{0.0};  ///< s, decays with settings_.lateness_memory_s of stamp time
+  double max_lateness_{0.0};   ///< s
   int consecutive_jumps_{0};
   int consecutive_too_old_{0};
   bool just_reset_{true};

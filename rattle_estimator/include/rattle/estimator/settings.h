@@ -40,9 +40,15 @@ struct EstimatorSettings {
   bool gating_enabled{true};
   double gate_probability{0.9999};
 
-  // Time-ordered buffer: events are processed once they are `buffer_window_s` older than the newest
-  // stamp received, so any delivery shuffled within that window is processed in stamp order.
-  double buffer_window_s{0.25};       ///< s
+  // Time-ordered buffer: events are processed once they are `buffer_window_s` plus the observed
+  // lateness older than the newest stamp received, so any delivery shuffled within that window is
+  // processed in stamp order. The lateness of a sample is how far its stamp is behind the newest one
+  // when it arrives (a stream on a slower link: odometry relayed with 200 ms of latency arrives that
+  // much behind the IMU); the window follows its recent peak, which decays with the time constant
+  // `lateness_memory_s`, up to `buffer_max_window_s` (= buffer_window_s: a fixed window).
+  double buffer_window_s{0.25};       ///< s, reorder margin beyond the observed lateness (the smallest window)
+  double buffer_max_window_s{1.0};    ///< s, largest window (a sample later than this is always refused)
+  double lateness_memory_s{10.0};     ///< s, time constant of the observed lateness peak (stamp time)
   int buffer_capacity{512};           ///< events held at most (oldest are processed when full)
   double max_forward_jump_s{2.0};     ///< s; a stamp further ahead of the newest one is a clock jump
   int resync_after_jumps{20};         ///< consecutive clock-jump rejections before re-synchronising
