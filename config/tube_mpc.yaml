@@ -46,3 +46,7 @@ attitude_control:              # tau = plan torque + J_hat (-wn^2 e - 2 zeta wn 
 inputs:
   odom_timeout: 0.5            # s; older odometry is stale: zero force, hold
   fallback_to_global_plan: true  # track rattle/global_plan while no local plan has arrived
+  plan_alignment_max_delay: 5.0  # s; a local plan arrives a solve time plus the link latency after its
+                                 # start: it is delayed by up to this much to match the robot's state on
+                                 # arrival (a robot that held meanwhile starts it then); 0: never
+  plan_alignment_velocity_weight: 1.0  # s, velocity error weight against the position error in that match

@@ -241,6 +241,20 @@ class TubeMpcNode {
       return;
     }
     last = {m.plan_id, m.header.stamp};
+    std::string unused;
+    if (local && settings_.plan_alignment_max_delay_s > 0.0 && odomUsable(ros::Time::now(), &unused)) {
+      // The plan left from the robot's state at its start; it arrives a solve time plus the link
+      // latency later. Placed in time where it matches the robot now (a robot that held meanwhile
+      // starts it now instead of chasing a reference that left without it).
+      const double d = tmpc::alignmentDelay(p, t_now, stateNow(ros::Time::now()), settings_.plan_alignment_max_delay_s,
+                                            settings_.plan_alignment_velocity_weight_s, 0.02);
+      if (d > 0.0) {
+        tmpc::delayPlan(&p, d);
+        ++plans_delayed_;
+        ROS_INFO("rattle_tube_mpc_node: local plan %u (%.2f s old on arrival) delayed by %.2f s to the robot's state",
+                 m.plan_id, t_now - m.header.stamp.toSec(), d);
+      }
+    }
     if (local) {
       selector_.setLocalPlan(std::move(p));
     } else {
@@ -261,6 +275,21 @@ class TubeMpcNode {
     const double age = (now - odom_stamp_).toSec();
     if (age > settings_.odom_timeout_s) return (*why = "stale odometry (" + std::to_string(age) + " s)"), false;
     return true;
+  }
+
+  /// The translational state at `now`: the odometry is `age` old (transport; a late or lost message
+  /// on a lossy link), so it is predicted to now with the force last commanded (double integrator
+  /// at the mass estimate), so that a delay does not act as a lag inside the loop.
+  model::TransState stateNow(const ros::Time& now) const {
+    model::TransState xt;
+    xt << x_.head<3>(), x_.segment<3>(model::kVel);
+    const double age = std::min(std::max(0.0, (now - odom_stamp_).toSec()), settings_.odom_timeout_s);
+    if (age > 0.0 && mass_hat_ > 0.0) {
+      const Vec3 a = force_world_ / mass_hat_;
+      xt.head<3>() += xt.tail<3>() * age + 0.5 * a * age * age;
+      xt.tail<3>() += a * age;
+    }
+    return xt;
   }
 
   void onMpcTimer(const ros::TimerEvent&) {
@@ -291,18 +320,7 @@ class TubeMpcNode {
       } else {
         ref_ = tmpc::Reference::hold(choice.hold.r_world, settings_.horizon_steps);
       }
-      model::TransState xt;
-      xt << x_.head<3>(), x_.segment<3>(model::kVel);
-      // The odometry is `age` old (transport; a late or lost message on a lossy link): the
-      // translational state is predicted to now with the force last commanded (double integrator
-      // at the mass estimate), so that a delay does not act as a lag inside the loop.
-      const double age = std::min(std::max(0.0, (now - odom_stamp_).toSec()), settings_.odom_timeout_s);
-      if (age > 0.0 && mass_hat_ > 0.0) {
-        const Vec3 a = force_world_ / mass_hat_;
-        xt.head<3>() += xt.tail<3>() * age + 0.5 * a * age * age;
-        xt.tail<3>() += a * age;
-      }
-      const tmpc::StepResult r = mpc_->step(t, xt, ref_);
+      const tmpc::StepResult r = mpc_->step(t, stateNow(now), ref_);
       // Timing profile: the wrench output takes this force once factor x the compute time has
       // passed (onWrenchTimer); until then it holds the previous one, as the robot would.
       pending_force_world_ = r.force_world;
@@ -353,6 +371,7 @@ class TubeMpcNode {
                            {"tube coverage", mpc_->hasModel() ? coverage : "no tube"},
                            {"tube updates", std::to_string(st.tube_updates)},
                            {"recentres", std::to_string(st.recentre_count)},
+                           {"local plans delayed to the robot's state", std::to_string(plans_delayed_)},
                            {"QP iterations", std::to_string(st.qp_iterations)},
                            {"mass estimate (kg)", std::to_string(mass_hat_)}});
     node_status_.publish(timer_, level, st.mode, st.reason);
@@ -425,6 +444,7 @@ class TubeMpcNode {
 
   model::State x_{model::State::Zero()};
   ros::Time odom_stamp_;
+  uint64_t plans_delayed_{0};  ///< local plans placed later in time to match the robot (alignmentDelay)
   bool have_odom_{false}, odom_invalid_{false};
   std::string odom_reason_;
   mission::ReferenceSelector selector_;

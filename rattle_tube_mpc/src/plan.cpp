@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace rattle {
 namespace tube_mpc {
@@ -33,6 +34,28 @@ void fillReference(const Plan& plan, double t0, double dt, int N, Reference* ref
       ref->force_world.col(k) = impulse / dt;
     }
   }
+}
+
+double alignmentDelay(const Plan& plan, double t_now_s, const model::TransState& x_now, double max_delay_s,
+                      double velocity_weight_s, double step_s) {
+  if (plan.empty() || !(step_s > 0.0) || !x_now.allFinite()) return 0.0;
+  const double d_max = std::min(max_delay_s, t_now_s - plan.startTime());
+  double best_d = 0.0, best = std::numeric_limits<double>::infinity();
+  for (int k = 0; k * step_s <= d_max + 1e-12; ++k) {
+    const double d = k * step_s;
+    const PlanPoint p = samplePlan(plan, t_now_s - d);
+    const double cost = (x_now.head<3>() - p.r_world).squaredNorm() +
+                        velocity_weight_s * velocity_weight_s * (x_now.tail<3>() - p.v_world).squaredNorm();
+    if (cost < best) {
+      best = cost;
+      best_d = d;
+    }
+  }
+  return best_d;
+}
+
+void delayPlan(Plan* plan, double d_s) {
+  for (PlanPoint& p : plan->points) p.t_s += d_s;
 }
 
 }  // namespace tube_mpc

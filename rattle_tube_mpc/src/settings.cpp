@@ -80,6 +80,8 @@ TubeMpcSettings TubeMpcSettings::fromConfig(const ConfigNode& root) {
   const ConfigNode n = root["inputs"];
   s.odom_timeout_s = n.getPositive("odom_timeout");
   s.plan_fallback_to_global = n.getBool("fallback_to_global_plan");
+  s.plan_alignment_max_delay_s = n.getNonNegative("plan_alignment_max_delay");
+  s.plan_alignment_velocity_weight_s = n.getNonNegative("plan_alignment_velocity_weight");
   return s;
 }
 

@@ -74,3 +74,32 @@ TEST(Plan, ValidityChecks) {
   EXPECT_FALSE(p.valid(&why));
   EXPECT_FALSE(Plan().valid(&why));
 }
+
+// A plan from rest that arrives 2.4 s after its start: a robot still at rest at the start is
+// matched by delaying the plan by that age; a robot that followed the plan needs no delay; the
+// delay never exceeds the plan's age nor the bound.
+TEST(Plan, AlignmentDelayMatchesTheRobotToTheLatePlan) {
+  const Vec3 a(10.64, -9.17, 4.60), zero = Vec3::Zero(), c(-4e-3, 2e-3, 4e-3), d(1e-4, -5e-5, -1e-4);
+  const double t0 = 61.1, age = 2.4;
+  const Plan p = cubicPlan(a, zero, c, d, t0, 41);
+  rattle::model::TransState at_start;
+  at_start << a, zero;
+  const double delay = alignmentDelay(p, t0 + age, at_start, 5.0, 1.0, 0.02);
+  EXPECT_NEAR(delay, age, 0.02 + 1e-9);
+  Plan shifted = p;
+  delayPlan(&shifted, delay);
+  EXPECT_LT((samplePlan(shifted, t0 + age).r_world - a).norm(), 1e-6);
+  EXPECT_NEAR(shifted.startTime(), p.startTime() + delay, 1e-12);
+  EXPECT_NEAR(shifted.endTime(), p.endTime() + delay, 1e-12);
+  // Following the plan: its own state at now.
+  const PlanPoint on = samplePlan(p, t0 + age);
+  rattle::model::TransState following;
+  following << on.r_world, on.v_world;
+  EXPECT_EQ(alignmentDelay(p, t0 + age, following, 5.0, 1.0, 0.02), 0.0);
+  // Bounded by max_delay and by the age; a plan starting in the future is never delayed.
+  EXPECT_LE(alignmentDelay(p, t0 + age, at_start, 1.0, 1.0, 0.02), 1.0 + 1e-12);
+  EXPECT_EQ(alignmentDelay(p, t0 - 1.0, at_start, 5.0, 1.0, 0.02), 0.0);
+  rattle::model::TransState bad = at_start;
+  bad(0) = std::nan("");
+  EXPECT_EQ(alignmentDelay(p, t0 + age, bad, 5.0, 1.0, 0.02), 0.0);
+}

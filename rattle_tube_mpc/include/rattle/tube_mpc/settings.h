@@ -66,6 +66,10 @@ struct TubeMpcSettings {
   // node inputs
   double odom_timeout_s{0.5};          ///< odometry older than this is stale
   bool plan_fallback_to_global{true};  ///< track the global plan when there is no local plan
+  /// A late plan is delayed by up to this much to match the robot's state on arrival
+  /// (alignmentDelay in plan.h); 0: plans are tracked at their own times.
+  double plan_alignment_max_delay_s{5.0};
+  double plan_alignment_velocity_weight_s{1.0};  ///< s, weight of the velocity error against the position error
 
   // the robot's limits (applyScenario)
   model::Vec3 force_max_body_N{model::Vec3::Constant(0.15)};     ///< planning_force_max of the robot file
