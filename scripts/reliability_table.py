@@ -44,7 +44,9 @@ line per case, `test/reliability_record.py`) during `make test`; do not edit by 
   lateness of each input (`buffer.window` plus its recent peak, at most `buffer.max_window`), so the
   odometry delayed behind the IMU is processed in order instead of being refused as too old. The
   local planner does not republish: after a dropped local plan the controller holds at the end of
-  the last plan it has until the next one arrives (up to one replan period, 12 s).
+  the last plan it has until the next one arrives (up to one replan period, 12 s), and places that
+  late plan in time where it matches the robot's state (`inputs.plan_alignment_max_delay`), so that
+  a robot that held meanwhile is not left chasing a reference that started without it.
 - **Odometry lost**: once older than `inputs.odom_timeout` the controller commands zero wrench (the
   robot coasts: near an obstacle that is a collision risk, so the restart test loses the odometry
   in the start hold); a late odometry is predicted to now with the last force.
