@@ -46,7 +46,7 @@ fi
 # the dynamic_reconfigure modules for the Python test nodes. No benchmark.
 nodes=$(grep -ho 'type="rattle_[a-z_]*_node"' "$root"/launch/*.launch "$root"/test/*.test "$root"/test/*.launch \
   | sed 's/type="\(.*\)"/\1/' | sort -u)
-targets=($nodes rattle_mission_app rattle_generate_messages rattle_gencfg tests)
+targets=(rattle_generate_messages rattle_gencfg $nodes rattle_mission_app tests)
 echo "[sanitize] building ${targets[*]} (-j$jobs)"
 bstart=$(date +%s)
 if ! make -C "$ws/build" -j"$jobs" "${targets[@]}" > "$ws/build.log" 2>&1; then
