@@ -35,6 +35,8 @@ information:                 # the measurement model (channels, noise, rate) is 
     variance_floor: [0.03, 1.0e-4, 1.0e-4, 1.0e-4]   # sigma_n on the variances of [m, Ixx, Iyy, Izz]
     gamma0: [50.0, 20.0, 20.0, 20.0]
 solver:
+  method: ipopt                # ipopt: Ipopt with MUMPS (the reference) | structured: our interior-point
+                              # method with a Riccati recursion over the stages and the Fisher border (issue 14)
   max_iterations: 400
   tolerance: 1.0e-6           # Ipopt tol
   constraint_tolerance: 1.0e-6

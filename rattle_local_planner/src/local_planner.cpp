@@ -12,6 +12,7 @@
 #include "rattle/local_planner/ipopt_session.h"
 #include "rattle/local_planner/nlp_builder.h"
 #include "rattle/local_planner/planner_nlp.h"
+#include "rattle/local_planner/structured_solver.h"
 #include "rattle/model/rigid_body.h"
 
 namespace rattle {
@@ -57,7 +58,11 @@ LocalPlanner::LocalPlanner(const LocalPlannerSettings& settings, const model::Me
     throw std::invalid_argument("LocalPlanner: horizon_steps must be >= 2 and dt > 0");
   }
   measurement_.validate();  // model::ConfigError naming the estimator settings' file and field
-  session_.reset(new IpoptSession(settings_));
+  if (settings_.solver == SolverMethod::kStructured) {
+    structured_.reset(new StructuredSession(settings_));
+  } else {
+    session_.reset(new IpoptSession(settings_));
+  }
 }
 
 LocalPlanner::~LocalPlanner() = default;
@@ -145,13 +150,14 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
 
   // Warm start from the previous solution when it overlaps this plan enough, else cold.
   const int shift = warmShift(settings_.warm_start ? warm_.get() : nullptr, req.t0_s, problem.nlp);
-  const PlannerNlp& nlp = session_->prepare(shift >= 0 ? StartKind::kWarm : StartKind::kCold, problem.nlp);
+  const StartKind kind = shift >= 0 ? StartKind::kWarm : StartKind::kCold;
+  const PlannerNlp& nlp = structured_ ? structured_->prepare(kind, problem.nlp) : session_->prepare(kind, problem.nlp);
   const PrimalDual start = initialGuess(nlp, warm_.get(), shift, problem.force_ball_n, req.world.obstacles);
   out.warm_started = shift >= 0;
 
   const auto deadline = t_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                       std::chrono::duration<double>(settings_.wall_time_budget_s));
-  SolveResult res = session_->solve(start, deadline, &cancel_);
+  SolveResult res = structured_ ? structured_->solve(start, deadline, &cancel_) : session_->solve(start, deadline, &cancel_);
   out.status = res.status;
   out.message = res.message;
   out.iterations = res.iterations;

@@ -26,6 +26,12 @@ const model::EnumNames<FisherVariant>& fisherVariantNames() {
   return names;
 }
 
+const model::EnumNames<SolverMethod>& solverMethodNames() {
+  static const model::EnumNames<SolverMethod> names{{"ipopt", SolverMethod::kIpopt},
+                                                    {"structured", SolverMethod::kStructured}};
+  return names;
+}
+
 void LocalPlannerSettings::applyRobot(const model::RobotDescription& robot) {
   force_max_body = robot.planning_force_max;
   torque_max_body = torque_fraction * robot.planning_torque_max;
@@ -97,6 +103,7 @@ LocalPlannerSettings LocalPlannerSettings::fromConfig(const ConfigNode& root, co
   }
 
   const ConfigNode so = root["solver"];
+  s.solver = so.getEnum("method", solverMethodNames());
   s.max_iterations = so.getIntInRange("max_iterations", 1, std::numeric_limits<int>::max());
   s.tolerance = so.getPositive("tolerance");
   s.constraint_tolerance = so.getPositive("constraint_tolerance");
@@ -120,7 +127,7 @@ std::string LocalPlannerSettings::summary() const {
     << " N (body), world force " << toString(world_force_constraint) << ", |tau|<=" << torque_max_body.transpose()
     << " N m, Fisher " << fisherVariantNames().name(fisher_variant) << ", weighting "
     << model::InformationWeighting::modeNames().name(weighting.mode)
-    << ", Hessian " << (exact_hessian ? "exact" : "limited-memory") << ", budget " << wall_time_budget_s << " s";
+    << ", solver " << solverMethodNames().name(solver) << ", Hessian " << (exact_hessian ? "exact" : "limited-memory") << ", budget " << wall_time_budget_s << " s";
   return o.str();
 }
 

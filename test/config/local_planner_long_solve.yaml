@@ -32,6 +32,7 @@ information:
     variance_floor: [0.03, 1.0e-4, 1.0e-4, 1.0e-4]   # sigma_n on the variances of [m, Ixx, Iyy, Izz]
     gamma0: [50.0, 20.0, 20.0, 20.0]
 solver:
+  method: ipopt                # ipopt | structured (config/local_planner.yaml)
   max_iterations: 100000
   tolerance: 1.0e-30          # Ipopt tol
   constraint_tolerance: 1.0e-30

@@ -9,9 +9,10 @@
 /// separating direction n_kj (see README):
 /// \f[ n^\top (r_k - c_j) - \sqrt{n^\top Q_j n + \epsilon^2} \ge \rho,\quad |n|^2 \le 1,
 ///     \quad Q_j = R_j\,\mathrm{diag}(a_j)^2 R_j^\top \f]
-/// Solved with Ipopt with exact sparse first and second derivatives. plan() builds the NLP
+/// Solved with Ipopt with exact sparse first and second derivatives, or with the structured
+/// interior-point solver (settings.solver, structured_solver.h). plan() builds the NLP
 /// (nlp_builder.h, with the start-aware margins of start_aware.h), its starting point
-/// (initial_guess.h) and solves it in the Ipopt session (ipopt_session.h). Not thread-safe; one instance
+/// (initial_guess.h) and solves it in the Ipopt session (ipopt_session.h) or the structured one. Not thread-safe; one instance
 /// per planning thread. Allocation happens per solve (problem set-up), not per Ipopt iteration.
 #include <atomic>
 #include <limits>
@@ -123,6 +124,7 @@ struct LocalPlan {
 
 struct WarmStart;
 class IpoptSession;
+class StructuredSession;
 
 class LocalPlanner {
  public:
@@ -156,7 +158,8 @@ class LocalPlanner {
   LocalPlannerSettings settings_;
   model::MeasurementModel measurement_;
   std::unique_ptr<WarmStart> warm_;
-  std::unique_ptr<IpoptSession> session_;
+  std::unique_ptr<IpoptSession> session_;            ///< settings.solver == kIpopt
+  std::unique_ptr<StructuredSession> structured_;    ///< settings.solver == kStructured
   std::atomic<bool> cancel_{false};
 };
 

@@ -43,6 +43,13 @@ const model::EnumNames<WorldForceConstraint>& worldForceConstraintNames();  ///<
 const char* toString(WorldForceConstraint c);
 const model::EnumNames<FisherVariant>& fisherVariantNames();  ///< prior_aware, plain
 
+/// Which solver solves the planner's NLP.
+enum class SolverMethod {
+  kIpopt,       ///< Ipopt with MUMPS (general sparse LDL^T): the reference
+  kStructured,  ///< the structured interior-point solver (structured_solver.h: Riccati + Fisher border)
+};
+const model::EnumNames<SolverMethod>& solverMethodNames();  ///< ipopt, structured
+
 struct LocalPlannerSettings {
   // Horizon
   int horizon_steps{40};  ///< N
@@ -80,6 +87,7 @@ struct LocalPlannerSettings {
   CovarWeightSettings weighting;
 
   // Solver
+  SolverMethod solver{SolverMethod::kIpopt};
   int max_iterations{400};
   double tolerance{1e-6};             ///< Ipopt tol (scaled NLP error)
   double constraint_tolerance{1e-6};  ///< Ipopt constr_viol_tol and the feasibility test of the best iterate

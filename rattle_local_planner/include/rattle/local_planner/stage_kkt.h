@@ -1,0 +1,109 @@
+#pragma once
+/// \file
+/// The Newton (KKT) system of PlannerNlp solved with its structure, for the structured interior-point
+/// solver (structured_solver.h):
+/// \f[ \begin{bmatrix} \bar H & J_E^\top \\ J_E & 0 \end{bmatrix}
+///     \begin{bmatrix} \Delta x \\ \Delta y \end{bmatrix} = \begin{bmatrix} r_x \\ r_y \end{bmatrix},\qquad
+///     \bar H = H + \Sigma_x + \delta_w I + J_I^\top (\Sigma_s + \delta_w) J_I \f]
+/// (the inequality rows J_I, with their slacks eliminated, enter the primal block). The variables
+/// are grouped per stage k = 0..N into the state-like part z_k (x_k, S_w, S_phi, w: the variables
+/// the stage equality rows define) and the stage-local part v_k (u_k and the separating directions
+/// n_kj: the "controls"); the 7 Fisher entries f and the 7 Fisher definition rows are the border.
+/// The stage equality rows k give z_{k+1} = A_k z_k + B_k v_k + b_k (their z_{k+1} block E_k is
+/// invertible), so the banded part is solved by a Riccati recursion over the stages (backward:
+/// cost-to-go P_k; forward: the step), and the border by a Schur complement (the banded part solved
+/// for the border's 7 columns, then a dense 14 x 14 system).
+///
+/// Inertia: the system has the inertia an interior-point method needs (n positive, m negative
+/// eigenvalues) iff every stage's reduced Hessian R_k + B_k^T P_{k+1} B_k is positive definite
+/// (Cholesky succeeds) and the 14 x 14 border Schur complement has 7 positive and 7 negative
+/// eigenvalues (Haynsworth). factor() reports whether it has; the caller then adds delta_w.
+///
+/// Requirements on the layout (checked when built; std::invalid_argument otherwise): fixed
+/// variables are the whole z_0 and any stage-local ones; every Hessian entry is inside one stage
+/// (or inside the border); every inequality row's entries are inside one stage.
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Dense>
+#include <Eigen/Eigenvalues>
+
+#include "rattle/local_planner/planner_nlp.h"
+
+namespace rattle {
+namespace local_planner {
+
+class StageKkt {
+ public:
+  /// `fixed[i]`: variable i is fixed (not a variable of the system). `jrows`/`jcols`, `hrows`/`hcols`:
+  /// the Jacobian's and the (lower-triangle) Hessian's structure as PlannerNlp gives it; `equality[r]`:
+  /// row r is an equality row.
+  StageKkt(const PlannerNlp& nlp, const std::vector<char>& fixed, const std::vector<char>& equality,
+           const std::vector<int>& jrows, const std::vector<int>& jcols, const std::vector<int>& hrows,
+           const std::vector<int>& hcols);
+
+  /// Loads the matrix: Hessian values (PlannerNlp's order; nullptr: a zero Hessian), Jacobian values,
+  /// the primal diagonal `diag_x` (size n; delta included by the caller; ignored on fixed variables)
+  /// and the inequality rows' weights `diag_s` (size m, used on inequality rows only).
+  void assemble(const double* hvalues, const double* jvalues, const Eigen::VectorXd& diag_x,
+                const Eigen::VectorXd& diag_s);
+  /// Factorises; true when the inertia is right (false also when a stage's E_k is singular).
+  bool factor();
+  /// Solves for (rx (n), ry (m)): dx (n; 0 at fixed variables) and dy (m; equality rows only,
+  /// 0 elsewhere). Only after a successful factor().
+  void solve(const Eigen::VectorXd& rx, const Eigen::VectorXd& ry, Eigen::VectorXd* dx, Eigen::VectorXd* dy) const;
+
+  int numStages() const { return static_cast<int>(st_.size()); }
+
+ private:
+  struct Stage {
+    std::vector<int> var;  ///< global variable of each local index: z part (nz) then v part (nv)
+    int nz{0}, nv{0};
+    Eigen::MatrixXd H;     ///< (nz + nv)^2: [Q S^T; S R]
+    Eigen::MatrixXd Jc;    ///< stage rows k < N: 34 x (nz + nv) on (z_k, v_k)
+    Eigen::MatrixXd E;     ///< stage rows k < N: 34 x 34 on z_{k+1}
+    Eigen::MatrixXd G;     ///< Fisher rows: 7 x (nz + nv)
+    // Factorisation.
+    Eigen::PartialPivLU<Eigen::MatrixXd> Elu;
+    Eigen::MatrixXd A, B;  ///< z_{k+1} = A z_k + B v_k + b_k
+    Eigen::MatrixXd P;     ///< cost-to-go Hessian of z_k
+    Eigen::MatrixXd St;    ///< nv x nz
+    Eigen::MatrixXd K;     ///< nv x nz feedback
+    Eigen::LLT<Eigen::MatrixXd> Rllt;
+    Eigen::MatrixXd Xx, Xy;  ///< the banded part's solution for the border's 7 columns (primal, stage rows)
+  };
+  struct IneqRow {
+    int row{0};
+    int stage{0};
+    std::vector<int> local;  ///< local variable per entry
+    std::vector<int> nz;     ///< Jacobian nonzero per entry
+  };
+  /// Solves the banded part for `cols` right-hand sides: rx per stage (nz + nv rows), ry per stage
+  /// rows (34 rows, stages k < N); returns dx per stage and, for the stage rows, dy.
+  void bandSolve(const std::vector<Eigen::MatrixXd>& rx, const std::vector<Eigen::MatrixXd>& ry,
+                 std::vector<Eigen::MatrixXd>* dx, std::vector<Eigen::MatrixXd>* dy) const;
+
+  int n_{0}, m_{0}, N_{0}, rows_per_stage_{0}, fisher_row_{0}, fisher_var_{0};
+  std::vector<Stage> st_;
+  std::vector<int> var_stage_;  ///< -1 fixed, -2 border (f), else the stage
+  std::vector<int> var_local_;
+  // Scatter maps: destination (stage, flat index) per nonzero; stage -1: skip; -2: border matrices.
+  struct Dst {
+    int where{-1};   ///< -1 skip, -2 border Hff / Gf, -3 inequality row, else stage
+    int mat{0};      ///< 0 H, 1 Jc, 2 E, 3 G
+    int flat{0};     ///< column-major index
+    int mirror{-1};  ///< H only: the transposed entry (or -1)
+  };
+  std::vector<Dst> hdst_, jdst_;
+  std::vector<IneqRow> ineq_;
+  Eigen::MatrixXd Hff_, Gf_;  ///< 7 x 7 each
+  std::vector<int> fixed_index_;
+  // Border factorisation.
+  Eigen::MatrixXd Sb_;  ///< 14 x 14
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> Seig_;
+  const double* jvalues_{nullptr};
+  mutable std::vector<Eigen::MatrixXd> rx1_, ry1_, dx1_, dy1_;
+};
+
+}  // namespace local_planner
+}  // namespace rattle

@@ -1,0 +1,339 @@
+#include "rattle/local_planner/stage_kkt.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace rattle {
+namespace local_planner {
+
+namespace {
+constexpr int kBorderStage = -2;
+constexpr int kFixed = -1;
+constexpr int kIneq = -3;
+int flatIndex(const Eigen::MatrixXd& M, int r, int c) { return r + c * static_cast<int>(M.rows()); }
+}  // namespace
+
+StageKkt::StageKkt(const PlannerNlp& nlp, const std::vector<char>& fixed, const std::vector<char>& equality,
+                   const std::vector<int>& jrows, const std::vector<int>& jcols, const std::vector<int>& hrows,
+                   const std::vector<int>& hcols) {
+  n_ = nlp.numVariables();
+  m_ = nlp.numConstraints();
+  N_ = nlp.problem().N;
+  rows_per_stage_ = PlannerNlp::kRowsPerStage;
+  fisher_row_ = nlp.fisherRow();
+  fisher_var_ = nlp.fisherIndex();
+  constexpr int kZ = PlannerNlp::kU;  // x, S_w, S_phi, w
+  auto fail = [](const std::string& what) { throw std::invalid_argument("StageKkt: " + what); };
+
+  var_stage_.assign(static_cast<size_t>(n_), kFixed);
+  var_local_.assign(static_cast<size_t>(n_), -1);
+  st_.resize(static_cast<size_t>(N_ + 1));
+  for (int k = 0; k <= N_; ++k) {
+    Stage& s = st_[static_cast<size_t>(k)];
+    const int b = nlp.blockIndex(k);
+    int nfixed = 0;
+    for (int i = 0; i < kZ; ++i) nfixed += fixed[static_cast<size_t>(b + i)] ? 1 : 0;
+    if (nfixed != 0 && !(k == 0 && nfixed == kZ)) {
+      fail("stage " + std::to_string(k) + " has fixed state variables (only the whole x_0 may be fixed)");
+    }
+    if (nfixed == 0) {
+      for (int i = 0; i < kZ; ++i) s.var.push_back(b + i);
+    }
+    s.nz = static_cast<int>(s.var.size());
+    for (int i = kZ; i < PlannerNlp::kBlock; ++i) {
+      if (!fixed[static_cast<size_t>(b + i)]) s.var.push_back(b + i);
+    }
+    if (k >= 1) {
+      for (int j = 0; j < nlp.numObstacles(); ++j) {
+        for (int i = 0; i < 3; ++i) {
+          const int v = nlp.normalIndex(k, j) + i;
+          if (!fixed[static_cast<size_t>(v)]) s.var.push_back(v);
+        }
+      }
+    }
+    s.nv = static_cast<int>(s.var.size()) - s.nz;
+    for (size_t l = 0; l < s.var.size(); ++l) {
+      var_stage_[static_cast<size_t>(s.var[l])] = k;
+      var_local_[static_cast<size_t>(s.var[l])] = static_cast<int>(l);
+    }
+    const int nk = s.nz + s.nv;
+    s.H = Eigen::MatrixXd::Zero(nk, nk);
+    s.G = Eigen::MatrixXd::Zero(kNf, nk);
+    if (k < N_) {
+      s.Jc = Eigen::MatrixXd::Zero(rows_per_stage_, nk);
+      s.E = Eigen::MatrixXd::Zero(rows_per_stage_, kZ);
+    }
+  }
+  for (int q = 0; q < kNf; ++q) {
+    const int v = fisher_var_ + q;
+    if (fixed[static_cast<size_t>(v)]) fail("a Fisher entry is fixed");
+    var_stage_[static_cast<size_t>(v)] = kBorderStage;
+    var_local_[static_cast<size_t>(v)] = q;
+  }
+  for (int i = 0; i < n_; ++i) {
+    if (var_stage_[static_cast<size_t>(i)] == kFixed && !fixed[static_cast<size_t>(i)]) {
+      fail("variable " + std::to_string(i) + " belongs to no stage");
+    }
+    if (fixed[static_cast<size_t>(i)]) fixed_index_.push_back(i);
+  }
+  Hff_ = Eigen::MatrixXd::Zero(kNf, kNf);
+  Gf_ = Eigen::MatrixXd::Zero(kNf, kNf);
+
+  // Jacobian entries.
+  std::vector<int> ineq_of_row(static_cast<size_t>(m_), -1);
+  jdst_.resize(jrows.size());
+  for (size_t i = 0; i < jrows.size(); ++i) {
+    const int r = jrows[i], c = jcols[i];
+    const int cs = var_stage_[static_cast<size_t>(c)];
+    const int cl = var_local_[static_cast<size_t>(c)];
+    Dst& d = jdst_[i];
+    if (cs == kFixed) continue;
+    if (r < fisher_row_) {
+      const int k = r / rows_per_stage_;
+      const int rl = r - k * rows_per_stage_;
+      if (!equality[static_cast<size_t>(r)]) fail("a stage row is not an equality");
+      Stage& s = st_[static_cast<size_t>(k)];
+      if (cs == k) {
+        d = Dst{k, 1, flatIndex(s.Jc, rl, cl), -1};
+      } else if (cs == k + 1 && cl < st_[static_cast<size_t>(k + 1)].nz) {
+        d = Dst{k, 2, flatIndex(s.E, rl, cl), -1};
+      } else {
+        fail("stage row " + std::to_string(r) + " reaches beyond stages k, k + 1");
+      }
+    } else if (r < fisher_row_ + kNf) {
+      const int q = r - fisher_row_;
+      if (cs == kBorderStage) {
+        d = Dst{kBorderStage, 3, flatIndex(Gf_, q, cl), -1};
+      } else {
+        d = Dst{cs, 3, flatIndex(st_[static_cast<size_t>(cs)].G, q, cl), -1};
+      }
+    } else {
+      if (equality[static_cast<size_t>(r)]) fail("equality row " + std::to_string(r) + " outside the stage and Fisher rows");
+      if (cs == kBorderStage) fail("inequality row " + std::to_string(r) + " on the Fisher entries");
+      int& idx = ineq_of_row[static_cast<size_t>(r)];
+      if (idx < 0) {
+        idx = static_cast<int>(ineq_.size());
+        ineq_.push_back(IneqRow{r, cs, {}, {}});
+      }
+      IneqRow& row = ineq_[static_cast<size_t>(idx)];
+      if (row.stage != cs) fail("inequality row " + std::to_string(r) + " spans two stages");
+      row.local.push_back(cl);
+      row.nz.push_back(static_cast<int>(i));
+      d = Dst{kIneq, 0, 0, -1};
+    }
+  }
+  // Hessian entries.
+  hdst_.resize(hrows.size());
+  for (size_t i = 0; i < hrows.size(); ++i) {
+    const int r = hrows[i], c = hcols[i];
+    const int rs = var_stage_[static_cast<size_t>(r)], cs = var_stage_[static_cast<size_t>(c)];
+    if (rs == kFixed || cs == kFixed) continue;
+    if (rs != cs) fail("Hessian entry (" + std::to_string(r) + ", " + std::to_string(c) + ") couples two stages");
+    const int rl = var_local_[static_cast<size_t>(r)], cl = var_local_[static_cast<size_t>(c)];
+    const Eigen::MatrixXd& M = rs == kBorderStage ? Hff_ : st_[static_cast<size_t>(rs)].H;
+    hdst_[i] = Dst{rs, 0, flatIndex(M, rl, cl), rl == cl ? -1 : flatIndex(M, cl, rl)};
+  }
+  Sb_ = Eigen::MatrixXd::Zero(2 * kNf, 2 * kNf);
+  rx1_.resize(st_.size());
+  ry1_.resize(st_.size());
+}
+
+void StageKkt::assemble(const double* hvalues, const double* jvalues, const Eigen::VectorXd& diag_x,
+                        const Eigen::VectorXd& diag_s) {
+  for (Stage& s : st_) {
+    s.H.setZero();
+    s.G.setZero();
+    if (s.Jc.size() > 0) s.Jc.setZero();
+    if (s.E.size() > 0) s.E.setZero();
+  }
+  Hff_.setZero();
+  Gf_.setZero();
+  auto hmat = [this](int where) -> Eigen::MatrixXd& {
+    return where == kBorderStage ? Hff_ : st_[static_cast<size_t>(where)].H;
+  };
+  if (hvalues != nullptr) {
+    for (size_t i = 0; i < hdst_.size(); ++i) {
+      const Dst& d = hdst_[i];
+      if (d.where == kFixed) continue;
+      double* data = hmat(d.where).data();
+      data[d.flat] += hvalues[i];
+      if (d.mirror >= 0) data[d.mirror] += hvalues[i];
+    }
+  }
+  for (size_t i = 0; i < jdst_.size(); ++i) {
+    const Dst& d = jdst_[i];
+    if (d.where == kFixed || d.where == kIneq) continue;
+    if (d.where == kBorderStage) {
+      Gf_.data()[d.flat] += jvalues[i];
+      continue;
+    }
+    Stage& s = st_[static_cast<size_t>(d.where)];
+    Eigen::MatrixXd& M = d.mat == 1 ? s.Jc : d.mat == 2 ? s.E : s.G;
+    M.data()[d.flat] += jvalues[i];
+  }
+  for (Stage& s : st_) {
+    for (size_t l = 0; l < s.var.size(); ++l) s.H(static_cast<int>(l), static_cast<int>(l)) += diag_x(s.var[l]);
+  }
+  for (int q = 0; q < kNf; ++q) Hff_(q, q) += diag_x(fisher_var_ + q);
+  for (const IneqRow& row : ineq_) {
+    const double w = diag_s(row.row);
+    Eigen::MatrixXd& H = st_[static_cast<size_t>(row.stage)].H;
+    for (size_t a = 0; a < row.local.size(); ++a) {
+      const double ja = w * jvalues[row.nz[a]];
+      for (size_t b = 0; b < row.local.size(); ++b) H(row.local[a], row.local[b]) += ja * jvalues[row.nz[b]];
+    }
+  }
+}
+
+bool StageKkt::factor() {
+  for (int k = N_; k >= 0; --k) {
+    Stage& s = st_[static_cast<size_t>(k)];
+    const int nz = s.nz, nv = s.nv;
+    Eigen::MatrixXd Qt = s.H.topLeftCorner(nz, nz);
+    s.St = s.H.bottomLeftCorner(nv, nz);
+    Eigen::MatrixXd Rt = s.H.bottomRightCorner(nv, nv);
+    if (k < N_) {
+      s.Elu.compute(s.E);
+      const double det = s.Elu.determinant();
+      if (!std::isfinite(det) || std::abs(det) < 1e-12) return false;
+      s.A.noalias() = -s.Elu.solve(s.Jc.leftCols(nz));
+      s.B.noalias() = -s.Elu.solve(s.Jc.rightCols(nv));
+      const Eigen::MatrixXd& Pn = st_[static_cast<size_t>(k + 1)].P;
+      const Eigen::MatrixXd PA = Pn * s.A;
+      const Eigen::MatrixXd PB = Pn * s.B;
+      Qt.noalias() += s.A.transpose() * PA;
+      s.St.noalias() += s.B.transpose() * PA;
+      Rt.noalias() += s.B.transpose() * PB;
+    }
+    if (nv > 0) {
+      s.Rllt.compute(Rt);
+      if (s.Rllt.info() != Eigen::Success) return false;
+      const auto L = s.Rllt.matrixLLT();
+      for (int i = 0; i < nv; ++i) {
+        if (!(L(i, i) > 1e-150) || !std::isfinite(L(i, i))) return false;
+      }
+      s.K = -s.Rllt.solve(s.St);
+      s.P = Qt;
+      s.P.noalias() += s.St.transpose() * s.K;
+    } else {
+      s.K.resize(0, nz);
+      s.P = Qt;
+    }
+    s.P = 0.5 * (s.P + s.P.transpose()).eval();
+    if (!s.P.allFinite()) return false;
+  }
+  // The banded part for the border's columns: X = K_band^-1 [G^T; 0].
+  std::vector<Eigen::MatrixXd> rx(st_.size()), ry(st_.size()), xx, xy;
+  for (size_t k = 0; k < st_.size(); ++k) {
+    rx[k] = st_[k].G.transpose();
+    if (static_cast<int>(k) < N_) ry[k] = Eigen::MatrixXd::Zero(rows_per_stage_, kNf);
+  }
+  bandSolve(rx, ry, &xx, &xy);
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(kNf, kNf);
+  for (size_t k = 0; k < st_.size(); ++k) {
+    st_[k].Xx = std::move(xx[k]);
+    if (static_cast<int>(k) < N_) st_[k].Xy = std::move(xy[k]);
+    M.noalias() += st_[k].G * st_[k].Xx;
+  }
+  Sb_.topLeftCorner(kNf, kNf) = Hff_;
+  Sb_.topRightCorner(kNf, kNf) = Gf_.transpose();
+  Sb_.bottomLeftCorner(kNf, kNf) = Gf_;
+  Sb_.bottomRightCorner(kNf, kNf) = -0.5 * (M + M.transpose());
+  Sb_ = 0.5 * (Sb_ + Sb_.transpose()).eval();
+  if (!Sb_.allFinite()) return false;
+  Seig_.compute(Sb_);
+  if (Seig_.info() != Eigen::Success) return false;
+  const Eigen::VectorXd& ev = Seig_.eigenvalues();
+  const double tiny = 1e-14 * std::max(1.0, ev.cwiseAbs().maxCoeff());
+  int pos = 0, neg = 0;
+  for (int i = 0; i < ev.size(); ++i) {
+    if (ev(i) > tiny) ++pos;
+    else if (ev(i) < -tiny) ++neg;
+  }
+  return pos == kNf && neg == kNf;
+}
+
+void StageKkt::bandSolve(const std::vector<Eigen::MatrixXd>& rx, const std::vector<Eigen::MatrixXd>& ry,
+                         std::vector<Eigen::MatrixXd>* dx, std::vector<Eigen::MatrixXd>* dy) const {
+  const size_t S = st_.size();
+  const int cols = static_cast<int>(rx[0].cols());
+  std::vector<Eigen::MatrixXd> p(S), kf(S), b(S);
+  for (int k = N_; k >= 0; --k) {
+    const Stage& s = st_[static_cast<size_t>(k)];
+    Eigen::MatrixXd qt = -rx[static_cast<size_t>(k)].topRows(s.nz);
+    Eigen::MatrixXd rt = -rx[static_cast<size_t>(k)].bottomRows(s.nv);
+    if (k < N_) {
+      b[static_cast<size_t>(k)] = s.Elu.solve(ry[static_cast<size_t>(k)]);
+      Eigen::MatrixXd h = p[static_cast<size_t>(k + 1)];
+      h.noalias() += st_[static_cast<size_t>(k + 1)].P * b[static_cast<size_t>(k)];
+      qt.noalias() += s.A.transpose() * h;
+      rt.noalias() += s.B.transpose() * h;
+    }
+    Eigen::MatrixXd& pk = p[static_cast<size_t>(k)];
+    pk = qt;
+    if (s.nv > 0) {
+      kf[static_cast<size_t>(k)] = -s.Rllt.solve(rt);
+      pk.noalias() += s.St.transpose() * kf[static_cast<size_t>(k)];
+    } else {
+      kf[static_cast<size_t>(k)].resize(0, cols);
+    }
+  }
+  dx->resize(S);
+  dy->resize(S);
+  Eigen::MatrixXd dz = Eigen::MatrixXd::Zero(st_[0].nz, cols);
+  for (int k = 0; k <= N_; ++k) {
+    const Stage& s = st_[static_cast<size_t>(k)];
+    Eigen::MatrixXd dv = kf[static_cast<size_t>(k)];
+    if (s.nv > 0) dv.noalias() += s.K * dz;
+    Eigen::MatrixXd& out = (*dx)[static_cast<size_t>(k)];
+    out.resize(s.nz + s.nv, cols);
+    out.topRows(s.nz) = dz;
+    out.bottomRows(s.nv) = dv;
+    if (k < N_) {
+      Eigen::MatrixXd dzn = b[static_cast<size_t>(k)];
+      dzn.noalias() += s.A * dz;
+      dzn.noalias() += s.B * dv;
+      // Multipliers of the stage rows: mu_k = -(P_{k+1} dz_{k+1} + p_{k+1}), dy_k = E_k^-T mu_k.
+      Eigen::MatrixXd mu = -p[static_cast<size_t>(k + 1)];
+      mu.noalias() -= st_[static_cast<size_t>(k + 1)].P * dzn;
+      (*dy)[static_cast<size_t>(k)] = s.Elu.transpose().solve(mu);
+      dz = std::move(dzn);
+    }
+  }
+}
+
+void StageKkt::solve(const Eigen::VectorXd& rx, const Eigen::VectorXd& ry, Eigen::VectorXd* dx,
+                     Eigen::VectorXd* dy) const {
+  for (size_t k = 0; k < st_.size(); ++k) {
+    const Stage& s = st_[k];
+    rx1_[k].resize(s.nz + s.nv, 1);
+    for (size_t l = 0; l < s.var.size(); ++l) rx1_[k](static_cast<int>(l), 0) = rx(s.var[l]);
+    if (static_cast<int>(k) < N_) {
+      ry1_[k] = ry.segment(static_cast<int>(k) * rows_per_stage_, rows_per_stage_);
+    }
+  }
+  bandSolve(rx1_, ry1_, &dx1_, &dy1_);
+  Eigen::VectorXd rb(2 * kNf);
+  rb.head(kNf) = rx.segment(fisher_var_, kNf);
+  rb.tail(kNf) = ry.segment(fisher_row_, kNf);
+  for (size_t k = 0; k < st_.size(); ++k) rb.tail(kNf).noalias() -= st_[k].G * dx1_[k].col(0);
+  const Eigen::MatrixXd& V = Seig_.eigenvectors();
+  const Eigen::VectorXd sol = V * (V.transpose() * rb).cwiseQuotient(Seig_.eigenvalues());
+  const Eigen::VectorXd dyf = sol.tail(kNf);
+  dx->setZero(n_);
+  dy->setZero(m_);
+  for (size_t k = 0; k < st_.size(); ++k) {
+    const Stage& s = st_[k];
+    const Eigen::VectorXd xk = dx1_[k].col(0) - s.Xx * dyf;
+    for (size_t l = 0; l < s.var.size(); ++l) (*dx)(s.var[l]) = xk(static_cast<int>(l));
+    if (static_cast<int>(k) < N_) {
+      dy->segment(static_cast<int>(k) * rows_per_stage_, rows_per_stage_) = dy1_[k].col(0) - s.Xy * dyf;
+    }
+  }
+  dx->segment(fisher_var_, kNf) = sol.head(kNf);
+  dy->segment(fisher_row_, kNf) = dyf;
+}
+
+}  // namespace local_planner
+}  // namespace rattle

@@ -1,0 +1,216 @@
+// The structured solver: its Newton-system solve and inertia against a dense factorisation of the
+// same KKT matrix, and its optimum against Ipopt's on the ISS problems (cold, warm, obstacles
+// active, information term on and off).
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <Eigen/Eigenvalues>
+
+#include "iss_segment.h"
+#include "rattle/local_planner/initial_guess.h"
+#include "rattle/local_planner/nlp_builder.h"
+#include "rattle/local_planner/stage_kkt.h"
+#include "rattle/local_planner/structured_solver.h"
+#include "rattle/model/rigid_body.h"
+
+using namespace rattle;
+using namespace rattle::local_planner;
+
+namespace {
+
+class StructuredTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    settings = LocalPlannerSettings::load(iss::sourcePath("config/local_planner.yaml"),
+                                          model::RobotDescription::load(iss::sourcePath("config/astrobee.yaml")));
+    settings.wall_time_budget_s = 1e6;  // iterations, not time, bound the solves here
+    scenario = model::Scenario::load(iss::sourcePath("config/scenarios/iss_two_walls.yaml"));
+    reference = iss::issReference(scenario);
+  }
+  LocalPlannerSettings settings;
+  model::Scenario scenario;
+  ReferenceTrajectory reference;
+};
+
+/// The KKT matrix of StageKkt built densely on the free variables and the equality rows.
+struct DenseKkt {
+  Eigen::MatrixXd K;
+  std::vector<int> var, row;  // free variables, equality rows (in K's order)
+};
+
+DenseKkt denseKkt(const PlannerNlp& nlp, const std::vector<char>& fixed, const std::vector<char>& eq,
+                  const std::vector<int>& jr, const std::vector<int>& jc, const std::vector<double>& jv,
+                  const std::vector<int>& hr, const std::vector<int>& hc, const std::vector<double>& hv,
+                  const Eigen::VectorXd& dx, const Eigen::VectorXd& ds) {
+  const int n = nlp.numVariables(), m = nlp.numConstraints();
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n), J = Eigen::MatrixXd::Zero(m, n);
+  for (size_t i = 0; i < hv.size(); ++i) {
+    H(hr[i], hc[i]) += hv[i];
+    if (hr[i] != hc[i]) H(hc[i], hr[i]) += hv[i];
+  }
+  for (size_t i = 0; i < jv.size(); ++i) J(jr[i], jc[i]) += jv[i];
+  H += dx.asDiagonal();
+  for (int r = 0; r < m; ++r) {
+    if (!eq[static_cast<size_t>(r)]) H += ds(r) * J.row(r).transpose() * J.row(r);
+  }
+  DenseKkt d;
+  for (int i = 0; i < n; ++i) {
+    if (!fixed[static_cast<size_t>(i)]) d.var.push_back(i);
+  }
+  for (int r = 0; r < m; ++r) {
+    if (eq[static_cast<size_t>(r)]) d.row.push_back(r);
+  }
+  const int nf = static_cast<int>(d.var.size()), me = static_cast<int>(d.row.size());
+  d.K = Eigen::MatrixXd::Zero(nf + me, nf + me);
+  for (int a = 0; a < nf; ++a) {
+    for (int b = 0; b < nf; ++b) d.K(a, b) = H(d.var[a], d.var[b]);
+    for (int r = 0; r < me; ++r) d.K(nf + r, a) = d.K(a, nf + r) = J(d.row[r], d.var[a]);
+  }
+  return d;
+}
+
+}  // namespace
+
+// The Riccati recursion with the Fisher border solves the same linear system as a dense LU, and
+// its inertia verdict agrees with the dense matrix's eigenvalues (with and without the negative
+// curvature that needs a correction).
+TEST_F(StructuredTest, StageKktSolvesTheKktSystemAndDetectsItsInertia) {
+  settings.horizon_steps = 6;
+  LocalPlan out;
+  PlanRequest req = iss::issRequest(scenario, reference, 30.0);
+  out.gamma = Theta(50, 20, 20, 20);
+  const PlanProblem problem = buildProblem(settings, iss::issMeasurementModel(scenario), req, &out);
+  ASSERT_GT(problem.nlp.obstacles.size(), 0u);
+  const PlannerNlp nlp(problem.nlp);
+  const int n = nlp.numVariables(), m = nlp.numConstraints();
+  std::vector<int> jr(static_cast<size_t>(nlp.jacobianNonzeros())), jc(jr.size()), hr(static_cast<size_t>(nlp.hessianNonzeros())), hc(hr.size());
+  std::vector<double> jv(jr.size()), hv(hr.size());
+  nlp.jacobian(nullptr, jr.data(), jc.data(), nullptr);
+  nlp.hessian(nullptr, 0.0, nullptr, hr.data(), hc.data(), nullptr);
+  Eigen::VectorXd lo(n), hi(n), gl(m), gu(m);
+  nlp.variableBounds(lo.data(), hi.data());
+  nlp.constraintBounds(gl.data(), gu.data());
+  std::vector<char> fixed(static_cast<size_t>(n)), eq(static_cast<size_t>(m));
+  for (int i = 0; i < n; ++i) fixed[static_cast<size_t>(i)] = lo(i) == hi(i);
+  for (int r = 0; r < m; ++r) eq[static_cast<size_t>(r)] = gl(r) == gu(r);
+  StageKkt kkt(nlp, fixed, eq, jr, jc, hr, hc);
+
+  std::mt19937 rng(7);
+  std::normal_distribution<double> nd(0.0, 1.0);
+  const PrimalDual start = initialGuess(nlp, nullptr, -1, problem.force_ball_n, req.world.obstacles);
+  Eigen::VectorXd w = start.w;
+  for (int i = 0; i < n; ++i) w(i) += 1e-3 * nd(rng);
+  Eigen::VectorXd lambda(m);
+  for (int r = 0; r < m; ++r) lambda(r) = nd(rng);
+  nlp.jacobian(w.data(), nullptr, nullptr, jv.data());
+  int checked_true = 0, checked_false = 0;
+  for (double shift : {10.0, -50.0, 1e-3}) {
+    // The Lagrangian's Hessian at random multipliers plus a diagonal `shift` (negative: wrong inertia).
+    nlp.hessian(w.data(), 1.0, lambda.data(), nullptr, nullptr, hv.data());
+    Eigen::VectorXd dx(n), ds(m);
+    for (int i = 0; i < n; ++i) dx(i) = fixed[static_cast<size_t>(i)] ? 0.0 : shift + std::abs(nd(rng));
+    for (int r = 0; r < m; ++r) ds(r) = eq[static_cast<size_t>(r)] ? 0.0 : std::abs(nd(rng));
+    kkt.assemble(hv.data(), jv.data(), dx, ds);
+    const bool ok = kkt.factor();
+    const DenseKkt dense = denseKkt(nlp, fixed, eq, jr, jc, jv, hr, hc, hv, dx, ds);
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(dense.K);
+    int pos = 0, neg = 0;
+    for (int i = 0; i < eig.eigenvalues().size(); ++i) (eig.eigenvalues()(i) > 0 ? pos : neg) += 1;
+    const bool dense_ok = pos == static_cast<int>(dense.var.size()) && neg == static_cast<int>(dense.row.size());
+    EXPECT_EQ(ok, dense_ok) << "shift " << shift << ": dense inertia (" << pos << ", " << neg << ")";
+    (ok ? checked_true : checked_false) += 1;
+    if (!ok) continue;
+    Eigen::VectorXd rx = Eigen::VectorXd::Zero(n), ry = Eigen::VectorXd::Zero(m);
+    for (int i : dense.var) rx(i) = nd(rng);
+    for (int r : dense.row) ry(r) = nd(rng);
+    Eigen::VectorXd sx, sy;
+    kkt.solve(rx, ry, &sx, &sy);
+    Eigen::VectorXd rhs(dense.K.rows());
+    for (size_t a = 0; a < dense.var.size(); ++a) rhs(static_cast<int>(a)) = rx(dense.var[a]);
+    for (size_t r = 0; r < dense.row.size(); ++r) rhs(static_cast<int>(dense.var.size() + r)) = ry(dense.row[r]);
+    const Eigen::VectorXd ref = dense.K.fullPivLu().solve(rhs);
+    double err = 0.0;
+    for (size_t a = 0; a < dense.var.size(); ++a) err = std::max(err, std::abs(sx(dense.var[a]) - ref(static_cast<int>(a))));
+    for (size_t r = 0; r < dense.row.size(); ++r) {
+      err = std::max(err, std::abs(sy(dense.row[r]) - ref(static_cast<int>(dense.var.size() + r))));
+    }
+    EXPECT_LT(err, 1e-7 * std::max(1.0, ref.cwiseAbs().maxCoeff())) << "shift " << shift;
+    for (int i = 0; i < n; ++i) {
+      if (fixed[static_cast<size_t>(i)]) {
+        EXPECT_EQ(sx(i), 0.0);
+      }
+    }
+  }
+  EXPECT_GT(checked_true, 0);
+  EXPECT_GT(checked_false, 0);
+}
+
+namespace {
+
+struct Case {
+  const char* name;
+  double t0;
+  bool information;
+};
+
+double minClearanceSlack(const LocalPlan& p, const PlanRequest& req) {
+  double best = 1e9;
+  for (size_t k = 1; k < p.x.size(); ++k) {
+    for (const auto& ob : req.world.obstacles) {
+      best = std::min(best, model::signedDistance(ob, p.x[k].segment<3>(model::kPos)) - req.world.robot_radius - p.required_clearance_m);
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+// Same optimum as Ipopt on the same problems: cold from the prior, warm one step later, on a
+// segment where the walls' clearance is active, with the information term on and off.
+TEST_F(StructuredTest, SameOptimumAsIpopt) {
+  settings.tolerance = 1e-8;  // both solvers converged tightly: the comparison is of optima, not of stopping points
+  LocalPlannerSettings structured = settings;
+  structured.solver = SolverMethod::kStructured;
+  settings.solver = SolverMethod::kIpopt;
+  const Case cases[] = {{"cold prior, information on", 0.0, true},
+                        {"cold prior, information off", 0.0, false},
+                        {"cold between the walls, information on", 30.0, true},
+                        {"cold between the walls, information off", 30.0, false}};
+  int active = 0;
+  for (const Case& cs : cases) {
+    LocalPlanner ip(settings, iss::issMeasurementModel(scenario));
+    LocalPlanner st(structured, iss::issMeasurementModel(scenario));
+    PlanRequest req = iss::issRequest(scenario, reference, cs.t0);
+    if (!cs.information) {
+      req.override_gamma = true;
+      req.gamma = Theta::Zero();
+    }
+    for (int step = 0; step < 2; ++step) {
+      const LocalPlan a = ip.plan(req);
+      const LocalPlan b = st.plan(req);
+      ASSERT_EQ(a.status, PlanStatus::kSolved) << cs.name << " step " << step << ": " << a.message;
+      ASSERT_EQ(b.status, PlanStatus::kSolved) << cs.name << " step " << step << ": " << b.message;
+      EXPECT_EQ(b.warm_started, step > 0);
+      const double rel = std::abs(a.objective - b.objective) / std::max(1.0, std::abs(a.objective));
+      const double slack = minClearanceSlack(b, req);
+      std::printf("%s, %s: objective Ipopt %.10g (%d it) structured %.10g (%d it), rel diff %.2e, violation %.1e, "
+                  "min clearance slack %.2e m\n",
+                  cs.name, step == 0 ? "cold" : "warm", a.objective, a.iterations, b.objective, b.iterations, rel,
+                  b.max_constraint_violation, slack);
+      EXPECT_LT(rel, 1e-6) << cs.name << " step " << step;
+      EXPECT_LE(b.max_constraint_violation, settings.constraint_tolerance) << cs.name;
+      if (std::abs(slack) < 1e-3) ++active;
+      double dx = 0.0;
+      for (size_t k = 0; k < a.x.size(); ++k) dx = std::max(dx, (a.x[k] - b.x[k]).head<6>().cwiseAbs().maxCoeff());
+      EXPECT_LT(dx, 1e-3) << cs.name << " step " << step << ": the plans differ";
+      // Next: one step later from the plan's state (warm start from each solver's own solution).
+      req.t0_s += settings.dt_s;
+      req.x0 = a.x[1];
+    }
+  }
+  EXPECT_GT(active, 0) << "no case had an active obstacle constraint";
+}
