@@ -69,6 +69,10 @@ LocalPlanner::~LocalPlanner() = default;
 
 void LocalPlanner::resetWarmStart() { warm_.reset(); }
 
+const StructuredProfile* LocalPlanner::structuredProfile() const {
+  return structured_ ? &structured_->profile() : nullptr;
+}
+
 Theta LocalPlanner::gammaFor(const PlanRequest& req) const {
   if (req.override_gamma) return req.gamma;
   return covarWeight(req.covariance.diagonal(), settings_.weighting);

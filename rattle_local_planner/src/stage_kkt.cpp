@@ -134,7 +134,6 @@ StageKkt::StageKkt(const PlannerNlp& nlp, const std::vector<char>& fixed, const 
     const Eigen::MatrixXd& M = rs == kBorderStage ? Hff_ : st_[static_cast<size_t>(rs)].H;
     hdst_[i] = Dst{rs, 0, flatIndex(M, rl, cl), rl == cl ? -1 : flatIndex(M, cl, rl)};
   }
-  Sb_ = Eigen::MatrixXd::Zero(2 * kNf, 2 * kNf);
   rx1_.resize(st_.size());
   ry1_.resize(st_.size());
 }
@@ -236,22 +235,17 @@ bool StageKkt::factor() {
     if (static_cast<int>(k) < N_) st_[k].Xy = std::move(xy[k]);
     M.noalias() += st_[k].G * st_[k].Xx;
   }
-  Sb_.topLeftCorner(kNf, kNf) = Hff_;
-  Sb_.topRightCorner(kNf, kNf) = Gf_.transpose();
-  Sb_.bottomLeftCorner(kNf, kNf) = Gf_;
-  Sb_.bottomRightCorner(kNf, kNf) = -0.5 * (M + M.transpose());
-  Sb_ = 0.5 * (Sb_ + Sb_.transpose()).eval();
-  if (!Sb_.allFinite()) return false;
-  Seig_.compute(Sb_);
-  if (Seig_.info() != Eigen::Success) return false;
-  const Eigen::VectorXd& ev = Seig_.eigenvalues();
-  const double tiny = 1e-14 * std::max(1.0, ev.cwiseAbs().maxCoeff());
-  int pos = 0, neg = 0;
-  for (int i = 0; i < ev.size(); ++i) {
-    if (ev(i) > tiny) ++pos;
-    else if (ev(i) < -tiny) ++neg;
-  }
-  return pos == kNf && neg == kNf;
+  // Border Schur complement S = [A, Gf^T; Gf, -M], A = Hff (with its diagonal): inertia (7, 7) when A
+  // is positive definite and T = M + Gf A^-1 Gf^T is (Haynsworth: inertia(S) = inertia(A) +
+  // inertia(-T)). An indefinite A is reported as wrong inertia (delta_w then makes it definite);
+  // the information term is convex in F wherever P^-1 + F is positive definite.
+  Allt_.compute(Hff_);
+  if (Allt_.info() != Eigen::Success || !Hff_.allFinite()) return false;
+  const Eigen::MatrixXd AiGt = Allt_.solve(Gf_.transpose());
+  Eigen::MatrixXd T = 0.5 * (M + M.transpose());
+  T.noalias() += Gf_ * AiGt;
+  Tllt_.compute(0.5 * (T + T.transpose()));
+  return Tllt_.info() == Eigen::Success && T.allFinite();
 }
 
 void StageKkt::bandSolve(const std::vector<Eigen::MatrixXd>& rx, const std::vector<Eigen::MatrixXd>& ry,
@@ -318,9 +312,10 @@ void StageKkt::solve(const Eigen::VectorXd& rx, const Eigen::VectorXd& ry, Eigen
   rb.head(kNf) = rx.segment(fisher_var_, kNf);
   rb.tail(kNf) = ry.segment(fisher_row_, kNf);
   for (size_t k = 0; k < st_.size(); ++k) rb.tail(kNf).noalias() -= st_[k].G * dx1_[k].col(0);
-  const Eigen::MatrixXd& V = Seig_.eigenvectors();
-  const Eigen::VectorXd sol = V * (V.transpose() * rb).cwiseQuotient(Seig_.eigenvalues());
-  const Eigen::VectorXd dyf = sol.tail(kNf);
+  // [A, Gf^T; Gf, -M] (df, dyf) = (r1, r2): T dyf = Gf A^-1 r1 - r2, df = A^-1 (r1 - Gf^T dyf).
+  const Eigen::VectorXd r1 = rb.head(kNf);
+  const Eigen::VectorXd dyf = Tllt_.solve(Gf_ * Allt_.solve(r1) - rb.tail(kNf));
+  const Eigen::VectorXd df = Allt_.solve(r1 - Gf_.transpose() * dyf);
   dx->setZero(n_);
   dy->setZero(m_);
   for (size_t k = 0; k < st_.size(); ++k) {
@@ -331,7 +326,7 @@ void StageKkt::solve(const Eigen::VectorXd& rx, const Eigen::VectorXd& ry, Eigen
       dy->segment(static_cast<int>(k) * rows_per_stage_, rows_per_stage_) = dy1_[k].col(0) - s.Xy * dyf;
     }
   }
-  dx->segment(fisher_var_, kNf) = sol.head(kNf);
+  dx->segment(fisher_var_, kNf) = df;
   dy->segment(fisher_row_, kNf) = dyf;
 }
 

@@ -125,6 +125,7 @@ struct LocalPlan {
 struct WarmStart;
 class IpoptSession;
 class StructuredSession;
+struct StructuredProfile;
 
 class LocalPlanner {
  public:
@@ -148,6 +149,8 @@ class LocalPlanner {
   void cancel() { cancel_.store(true); }
   void resetCancel() { cancel_.store(false); }
   const LocalPlannerSettings& settings() const { return settings_; }
+  /// Where the last plan's solve spent its time, with the structured solver (nullptr with Ipopt).
+  const StructuredProfile* structuredProfile() const;
   const model::MeasurementModel& measurementModel() const { return measurement_; }
   /// Gamma that plan() would use for this request.
   Theta gammaFor(const PlanRequest& req) const;

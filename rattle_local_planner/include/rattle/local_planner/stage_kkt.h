@@ -17,7 +17,8 @@
 /// Inertia: the system has the inertia an interior-point method needs (n positive, m negative
 /// eigenvalues) iff every stage's reduced Hessian R_k + B_k^T P_{k+1} B_k is positive definite
 /// (Cholesky succeeds) and the 14 x 14 border Schur complement has 7 positive and 7 negative
-/// eigenvalues (Haynsworth). factor() reports whether it has; the caller then adds delta_w.
+/// eigenvalues (Haynsworth; checked as two 7 x 7 Cholesky factorisations, see factor()).
+/// factor() reports whether it has; the caller then adds delta_w.
 ///
 /// Requirements on the layout (checked when built; std::invalid_argument otherwise): fixed
 /// variables are the whole z_0 and any stage-local ones; every Hessian entry is inside one stage
@@ -26,7 +27,6 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
-#include <Eigen/Eigenvalues>
 
 #include "rattle/local_planner/planner_nlp.h"
 
@@ -99,8 +99,8 @@ class StageKkt {
   Eigen::MatrixXd Hff_, Gf_;  ///< 7 x 7 each
   std::vector<int> fixed_index_;
   // Border factorisation.
-  Eigen::MatrixXd Sb_;  ///< 14 x 14
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> Seig_;
+  Eigen::LLT<Eigen::MatrixXd> Allt_;  ///< the f block A = Hff + its diagonal
+  Eigen::LLT<Eigen::MatrixXd> Tllt_;  ///< T = M + Gf A^-1 Gf^T
   const double* jvalues_{nullptr};
   mutable std::vector<Eigen::MatrixXd> rx1_, ry1_, dx1_, dy1_;
 };
