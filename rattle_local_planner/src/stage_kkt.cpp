@@ -185,6 +185,23 @@ void StageKkt::assemble(const double* hvalues, const double* jvalues, const Eige
   }
 }
 
+bool StageKkt::definiteOn(const std::vector<char>& mask) const {
+  for (const Stage& s : st_) {
+    std::vector<int> sel;
+    for (size_t l = 0; l < s.var.size(); ++l) {
+      if (mask[static_cast<size_t>(s.var[l])]) sel.push_back(static_cast<int>(l));
+    }
+    if (sel.empty()) continue;
+    const int ns = static_cast<int>(sel.size());
+    Eigen::MatrixXd B(ns, ns);
+    for (int a = 0; a < ns; ++a)
+      for (int b = 0; b < ns; ++b) B(a, b) = s.H(sel[static_cast<size_t>(a)], sel[static_cast<size_t>(b)]);
+    Eigen::LLT<Eigen::MatrixXd> llt(B);
+    if (llt.info() != Eigen::Success) return false;
+  }
+  return true;
+}
+
 bool StageKkt::factor() {
   for (int k = N_; k >= 0; --k) {
     Stage& s = st_[static_cast<size_t>(k)];
@@ -193,11 +210,37 @@ bool StageKkt::factor() {
     s.St = s.H.bottomLeftCorner(nv, nz);
     Eigen::MatrixXd Rt = s.H.bottomRightCorner(nv, nv);
     if (k < N_) {
-      s.Elu.compute(s.E);
-      const double det = s.Elu.determinant();
-      if (!std::isfinite(det) || std::abs(det) < 1e-12) return false;
-      s.A.noalias() = -s.Elu.solve(s.Jc.leftCols(nz));
-      s.B.noalias() = -s.Elu.solve(s.Jc.rightCols(nv));
+      // E_k: the stage rows' block on z_{k+1}, the identity but for the velocity information rows'
+      // -b_k on v_{k+1} (lower triangular): sparse substitution, else a dense LU.
+      s.Etri = true;
+      s.Er.clear();
+      s.Ec.clear();
+      s.Ev.clear();
+      s.Ediag = s.E.diagonal();
+      for (int r = 0; r < s.E.rows() && s.Etri; ++r) {
+        for (int c = 0; c < s.E.cols(); ++c) {
+          const double v = s.E(r, c);
+          if (v == 0.0 || r == c) continue;
+          if (c > r) {
+            s.Etri = false;
+            break;
+          }
+          s.Er.push_back(r);
+          s.Ec.push_back(c);
+          s.Ev.push_back(v);
+        }
+      }
+      if (s.Etri) {
+        if (!(s.Ediag.cwiseAbs().minCoeff() > 1e-12) || !s.Ediag.allFinite()) return false;
+      } else {
+        s.Elu.compute(s.E);
+        const double det = s.Elu.determinant();
+        if (!std::isfinite(det) || std::abs(det) < 1e-12) return false;
+      }
+      s.A = -s.Jc.leftCols(nz);
+      solveE(s, &s.A);
+      s.B = -s.Jc.rightCols(nv);
+      solveE(s, &s.B);
       const Eigen::MatrixXd& Pn = st_[static_cast<size_t>(k + 1)].P;
       const Eigen::MatrixXd PA = Pn * s.A;
       const Eigen::MatrixXd PB = Pn * s.B;
@@ -248,6 +291,32 @@ bool StageKkt::factor() {
   return Tllt_.info() == Eigen::Success && T.allFinite();
 }
 
+void StageKkt::solveE(const Stage& s, Eigen::MatrixXd* X) {
+  if (!s.Etri) {
+    *X = s.Elu.solve(*X);
+    return;
+  }
+  // Forward substitution, rows in increasing order (Er is sorted by row).
+  size_t e = 0;
+  for (int r = 0; r < X->rows(); ++r) {
+    for (; e < s.Er.size() && s.Er[e] == r; ++e) X->row(r) -= s.Ev[e] * X->row(s.Ec[e]);
+    X->row(r) /= s.Ediag(r);
+  }
+}
+
+void StageKkt::solveEt(const Stage& s, Eigen::MatrixXd* X) {
+  if (!s.Etri) {
+    *X = s.Elu.transpose().solve(*X);
+    return;
+  }
+  // E^T is upper triangular: back substitution, rows in decreasing order.
+  size_t e = s.Er.size();
+  for (int r = static_cast<int>(X->rows()) - 1; r >= 0; --r) {
+    X->row(r) /= s.Ediag(r);
+    for (; e > 0 && s.Er[e - 1] == r; --e) X->row(s.Ec[e - 1]) -= s.Ev[e - 1] * X->row(r);
+  }
+}
+
 void StageKkt::bandSolve(const std::vector<Eigen::MatrixXd>& rx, const std::vector<Eigen::MatrixXd>& ry,
                          std::vector<Eigen::MatrixXd>* dx, std::vector<Eigen::MatrixXd>* dy) const {
   const size_t S = st_.size();
@@ -258,7 +327,8 @@ void StageKkt::bandSolve(const std::vector<Eigen::MatrixXd>& rx, const std::vect
     Eigen::MatrixXd qt = -rx[static_cast<size_t>(k)].topRows(s.nz);
     Eigen::MatrixXd rt = -rx[static_cast<size_t>(k)].bottomRows(s.nv);
     if (k < N_) {
-      b[static_cast<size_t>(k)] = s.Elu.solve(ry[static_cast<size_t>(k)]);
+      b[static_cast<size_t>(k)] = ry[static_cast<size_t>(k)];
+      solveE(s, &b[static_cast<size_t>(k)]);
       Eigen::MatrixXd h = p[static_cast<size_t>(k + 1)];
       h.noalias() += st_[static_cast<size_t>(k + 1)].P * b[static_cast<size_t>(k)];
       qt.noalias() += s.A.transpose() * h;
@@ -291,7 +361,8 @@ void StageKkt::bandSolve(const std::vector<Eigen::MatrixXd>& rx, const std::vect
       // Multipliers of the stage rows: mu_k = -(P_{k+1} dz_{k+1} + p_{k+1}), dy_k = E_k^-T mu_k.
       Eigen::MatrixXd mu = -p[static_cast<size_t>(k + 1)];
       mu.noalias() -= st_[static_cast<size_t>(k + 1)].P * dzn;
-      (*dy)[static_cast<size_t>(k)] = s.Elu.transpose().solve(mu);
+      solveEt(s, &mu);
+      (*dy)[static_cast<size_t>(k)] = std::move(mu);
       dz = std::move(dzn);
     }
   }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <stdexcept>
 #include <vector>
@@ -42,6 +43,13 @@ constexpr double kKappaWMinus = 1.0 / 3.0;
 constexpr double kKappaWPlus = 8.0;
 constexpr double kKappaWPlusBar = 100.0;
 constexpr double kMultInitMax = 1e3;   // constr_mult_init_max
+// Proximal weight on the separating directions n_kj in the Newton matrix (not in the NLP, so the
+// optimum is unchanged): for an obstacle far away n is free inside a region and has no curvature
+// but its barrier terms', and the warm guess puts it on its bounds (unit outward normals), so
+// undamped Newton steps in n were huge and oscillated. Measured on the ISS warm chains (3 replans
+// from t0 = 0 and 30 s): 47-215 iterations without, 11-27 with 1e-2, 13-23 with 1e-3, 15-26 with
+// 3e-2, 25-47 with 1e-1, 250-400 with 1.
+constexpr double kNormalProximal = 1e-2;
 
 }  // namespace
 
@@ -57,6 +65,8 @@ struct StructuredSession::Impl {
   // Scaling (scaled x = d w, scaled c = g c) and bounds (scaled).
   Eigen::VectorXd d, g, xl, xu, wl, wu, gl, gu;
   std::vector<char> fixed, hasL, hasU, eq, ineq, hasSL, hasSU;
+  std::vector<char> damped, undamped;  ///< variables that receive the inertia correction delta_w (and the others)
+  bool has_undamped{false};
 
   void build(const NlpProblem& p) {
     nlp.reset(new PlannerNlp(p));
@@ -71,6 +81,15 @@ struct StructuredSession::Impl {
     nlp->jacobian(nullptr, jr.data(), jc.data(), nullptr);
     nlp->hessian(nullptr, 0.0, nullptr, hr.data(), hc.data(), nullptr);
     setBounds();
+    damped.assign(static_cast<size_t>(n), 1);
+    undamped.assign(static_cast<size_t>(n), 0);
+    has_undamped = nlp->numObstacles() > 0;
+    if (has_undamped) {
+      for (int i = nlp->normalIndex(1, 0); i < n; ++i) {
+        damped[static_cast<size_t>(i)] = 0;
+        undamped[static_cast<size_t>(i)] = 1;
+      }
+    }
     kkt.reset(new StageKkt(*nlp, fixed, eq, jr, jc, hr, hc));
   }
 
@@ -436,8 +455,14 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
     final_error = err0;
     const double viol = I.unscaledViolation(c);
     if (verbose > 0) {
-      std::printf("[structured] it %3d  f %.8e  inf_pr %.2e  inf_du %.2e  mu %.1e  delta %.1e\n", iter, f, primal,
-                  dual, mu, delta_last);
+      int worst = 0;
+      double wv = -1.0;
+      for (int r = 0; r < m; ++r) {
+        const double v = std::abs(isIneq(r) ? c(r) - it.s(r) : c(r));
+        if (v > wv) { wv = v; worst = r; }
+      }
+      std::printf("[structured] it %3d  f %.8e  inf_pr %.2e (row %d)  inf_du %.2e  mu %.1e  delta %.1e\n", iter, f,
+                  primal, worst, dual, mu, delta_last);
     }
     if (err0 <= tol && viol <= set.constraint_tolerance) {
       outcome = Outcome::kConverged;
@@ -496,11 +521,21 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
     // Inertia correction.
     double delta = 0.0;
     bool factored = false;
+    // delta_w on the states, inputs and Fisher entries only when the separating directions' blocks
+    // are positive definite by themselves (their barrier terms; the usual case): a delta there
+    // would swamp the barrier's weak curvature for obstacles far away (measured: warm solves of
+    // 60-215 iterations crawling in n with delta_w = 2e-3 on every variable, as Ipopt adds it).
+    // Otherwise on every variable, as Ipopt does.
+    bool damp_all = false;
     for (int trial = 0; trial < 200; ++trial) {
-      for (int i = 0; i < n; ++i) diagx(i) = isFixed(i) ? 0.0 : sigx(i) + delta;
-      for (int r = 0; r < m; ++r) diags(r) = isIneq(r) ? sigs(r) + delta : 0.0;
+      for (int i = 0; i < n; ++i) {
+        diagx(i) = isFixed(i) ? 0.0 : sigx(i) + (damp_all || I.damped[static_cast<size_t>(i)] ? delta : 0.0);
+        if (I.undamped[static_cast<size_t>(i)]) diagx(i) += kNormalProximal;
+      }
+      for (int r = 0; r < m; ++r) diags(r) = isIneq(r) ? sigs(r) : 0.0;
       auto ta = Clock::now();
       I.kkt->assemble(I.hv.data(), I.jv.data(), diagx, diags);
+      if (trial == 0 && I.has_undamped) damp_all = !I.kkt->definiteOn(I.undamped);
       profile_.assemble_s += since(ta);
       ta = Clock::now();
       const bool ok = I.kkt->factor();
@@ -669,6 +704,14 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
       consecutive_forced = 0;
     }
     profile_.line_search_s += since(tls);
+    if (verbose > 1) {
+      int ix, is;
+      dx.cwiseAbs().maxCoeff(&ix);
+      ds.cwiseAbs().maxCoeff(&is);
+      std::printf("    alpha_max %.3e alpha %.3e soc %d accepted %d ftype %d |dx| %.2e (%d: x %.3e) |ds| %.2e (%d: s %.3e, c %.3e)\n",
+                  alpha_max, alpha, use_soc ? 1 : 0, accepted ? 1 : 0, ftype ? 1 : 0, dx.cwiseAbs().maxCoeff(), ix,
+                  it.x(ix), ds.cwiseAbs().maxCoeff(), is, it.s(is), c(is));
+    }
     if (accepted && !ftype) filter.push_back({(1.0 - kGammaTheta) * th, phi - kGammaPhi * th});
     // Accept the step.
     double alpha_y = alpha;

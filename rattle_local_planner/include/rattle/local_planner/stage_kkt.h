@@ -47,6 +47,9 @@ class StageKkt {
   /// and the inequality rows' weights `diag_s` (size m, used on inequality rows only).
   void assemble(const double* hvalues, const double* jvalues, const Eigen::VectorXd& diag_x,
                 const Eigen::VectorXd& diag_s);
+  /// True when, in every stage, the assembled matrix restricted to the variables with mask[i] != 0
+  /// is positive definite (or empty).
+  bool definiteOn(const std::vector<char>& mask) const;
   /// Factorises; true when the inertia is right (false also when a stage's E_k is singular).
   bool factor();
   /// Solves for (rx (n), ry (m)): dx (n; 0 at fixed variables) and dy (m; equality rows only,
@@ -64,7 +67,11 @@ class StageKkt {
     Eigen::MatrixXd E;     ///< stage rows k < N: 34 x 34 on z_{k+1}
     Eigen::MatrixXd G;     ///< Fisher rows: 7 x (nz + nv)
     // Factorisation.
-    Eigen::PartialPivLU<Eigen::MatrixXd> Elu;
+    Eigen::PartialPivLU<Eigen::MatrixXd> Elu;  ///< when E_k is not lower triangular
+    bool Etri{false};           ///< E_k lower triangular: solved by sparse substitution
+    std::vector<int> Er, Ec;    ///< its strictly lower nonzeros (row-major order)
+    std::vector<double> Ev;
+    Eigen::VectorXd Ediag;
     Eigen::MatrixXd A, B;  ///< z_{k+1} = A z_k + B v_k + b_k
     Eigen::MatrixXd P;     ///< cost-to-go Hessian of z_k
     Eigen::MatrixXd St;    ///< nv x nz
@@ -78,6 +85,9 @@ class StageKkt {
     std::vector<int> local;  ///< local variable per entry
     std::vector<int> nz;     ///< Jacobian nonzero per entry
   };
+  /// E_k^-1 X and E_k^-T X in place.
+  static void solveE(const Stage& s, Eigen::MatrixXd* X);
+  static void solveEt(const Stage& s, Eigen::MatrixXd* X);
   /// Solves the banded part for `cols` right-hand sides: rx per stage (nz + nv rows), ry per stage
   /// rows (34 rows, stages k < N); returns dx per stage and, for the stage rows, dy.
   void bandSolve(const std::vector<Eigen::MatrixXd>& rx, const std::vector<Eigen::MatrixXd>& ry,
