@@ -103,29 +103,28 @@ struct StructuredSession::Impl {
     nlp->variableBounds(wl.data(), wu.data());
     Eigen::VectorXd cl(m), cu(m);
     nlp->constraintBounds(cl.data(), cu.data());
-    fixed.assign(static_cast<size_t>(n), 0);
-    hasL.assign(static_cast<size_t>(n), 0);
-    hasU.assign(static_cast<size_t>(n), 0);
-    xl = wl.cwiseProduct(d);
-    xu = wu.cwiseProduct(d);
-    for (int i = 0; i < n; ++i) {
+    classify(wl, wu, d, &fixed, &hasL, &hasU, &xl, &xu);
+    classify(cl, cu, g, &eq, &hasSL, &hasSU, &gl, &gu);
+    ineq.resize(eq.size());
+    for (size_t r = 0; r < eq.size(); ++r) ineq[r] = !eq[r];
+  }
+
+  /// Equal bounds (fixed variables, equality rows), finite lower and upper bounds (when not equal)
+  /// and the scaled bounds.
+  static void classify(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, const Eigen::VectorXd& scale,
+                       std::vector<char>* equal, std::vector<char>* has_lo, std::vector<char>* has_hi,
+                       Eigen::VectorXd* slo, Eigen::VectorXd* shi) {
+    const size_t len = static_cast<size_t>(lo.size());
+    equal->assign(len, 0);
+    has_lo->assign(len, 0);
+    has_hi->assign(len, 0);
+    *slo = lo.cwiseProduct(scale);
+    *shi = hi.cwiseProduct(scale);
+    for (int i = 0; i < lo.size(); ++i) {
       const size_t si = static_cast<size_t>(i);
-      fixed[si] = wl(i) == wu(i);
-      hasL[si] = !fixed[si] && wl(i) > -kInfBound;
-      hasU[si] = !fixed[si] && wu(i) < kInfBound;
-    }
-    eq.assign(static_cast<size_t>(m), 0);
-    ineq.assign(static_cast<size_t>(m), 0);
-    hasSL.assign(static_cast<size_t>(m), 0);
-    hasSU.assign(static_cast<size_t>(m), 0);
-    gl = cl.cwiseProduct(g);
-    gu = cu.cwiseProduct(g);
-    for (int r = 0; r < m; ++r) {
-      const size_t sr = static_cast<size_t>(r);
-      eq[sr] = cl(r) == cu(r);
-      ineq[sr] = !eq[sr];
-      hasSL[sr] = ineq[sr] && cl(r) > -kInfBound;
-      hasSU[sr] = ineq[sr] && cu(r) < kInfBound;
+      (*equal)[si] = lo(i) == hi(i);
+      (*has_lo)[si] = !(*equal)[si] && lo(i) > -kInfBound;
+      (*has_hi)[si] = !(*equal)[si] && hi(i) < kInfBound;
     }
   }
 
