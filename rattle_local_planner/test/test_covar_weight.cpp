@@ -69,6 +69,23 @@ TEST(Settings, LoadsTheShippedFileWithFlightDefaults) {
   EXPECT_EQ(s.weighting.gamma0, (Theta() << 50, 20, 20, 20).finished());
   EXPECT_EQ(s.fisher_variant, FisherVariant::kPriorAware);
   EXPECT_TRUE(s.exact_hessian);
+  EXPECT_EQ(s.solver, SolverMethod::kIpopt);  // Ipopt, the reference, stays the default for now
+}
+
+TEST(Settings, UnknownSolverMethodNamesFileAndField) {
+  const std::string file = ::testing::TempDir() + "/local_planner_bad_method.yaml";
+  {
+    YAML::Node root = YAML::LoadFile(std::string(RATTLE_SOURCE_DIR) + "/config/local_planner.yaml");
+    root["solver"]["method"] = "riccati";
+    std::ofstream(file) << root;
+  }
+  try {
+    LocalPlannerSettings::load(file, rattle::model::RobotDescription());
+    FAIL() << "expected ConfigError";
+  } catch (const rattle::model::ConfigError& e) {
+    EXPECT_EQ(e.file(), file);
+    EXPECT_NE(std::string(e.what()).find("solver.method"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Settings, BadValueNamesFileAndField) {
