@@ -417,10 +417,13 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
     // Optimality error at barrier mu (and at 0).
     I.jacT(it.y, &jty);
     double dual = 0.0, primal = 0.0, sum_mult = 0.0, sum_z = 0.0;
+    double dual_unscaled = 0.0, primal_unscaled = 0.0;  // in the NLP's own units (as Ipopt reports its error)
     int n_mult = 0, n_z = 0;
     for (int i = 0; i < n; ++i) {
       if (isFixed(i)) continue;
-      dual = std::max(dual, std::abs(grad(i) + jty(i) - it.zl(i) + it.zu(i)));
+      const double di = std::abs(grad(i) + jty(i) - it.zl(i) + it.zu(i));
+      dual = std::max(dual, di);
+      dual_unscaled = std::max(dual_unscaled, di * I.d(i));
       if (isL(i)) { sum_z += it.zl(i); ++n_z; }
       if (isU(i)) { sum_z += it.zu(i); ++n_z; }
     }
@@ -430,10 +433,12 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
       if (isIneq(r)) {
         dual = std::max(dual, std::abs(-it.y(r) - it.vl(r) + it.vu(r)));
         primal = std::max(primal, std::abs(c(r) - it.s(r)));
+        primal_unscaled = std::max(primal_unscaled, std::abs(c(r) - it.s(r)) / I.g(r));
         if (isSL(r)) { sum_z += it.vl(r); ++n_z; }
         if (isSU(r)) { sum_z += it.vu(r); ++n_z; }
       } else {
         primal = std::max(primal, std::abs(c(r)));
+        primal_unscaled = std::max(primal_unscaled, std::abs(c(r)) / I.g(r));
       }
     }
     const double s_d = std::max(kSMax, (sum_mult + sum_z) / std::max(1, n_mult + n_z)) / kSMax;
@@ -451,7 +456,7 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
       return e;
     };
     const double err0 = std::max({dual / s_d, primal, complErr(0.0) / s_c});
-    final_error = err0;
+    final_error = std::max({dual_unscaled, primal_unscaled, complErr(0.0)});
     const double viol = I.unscaledViolation(c);
     if (verbose > 0) {
       int worst = 0;
