@@ -110,7 +110,7 @@ struct LocalPlan {
   double objective{0.0};
   double solve_time_s{0.0};  ///< wall clock of the solve
   int iterations{0};
-  double kkt_error{0.0};     ///< the solver's unscaled overall NLP error at the returned point (Ipopt's, or the structured solver's same measure)
+  double kkt_error{0.0};     ///< Ipopt's unscaled overall NLP error at the returned point
   double max_constraint_violation{0.0};
   bool warm_started{false};
   /// Clearance the plan keeps from every obstacle at its nodes, beyond the robot radius (the margin, m).

@@ -9,7 +9,9 @@
 /// inertia correction delta_w (the Riccati recursion tells when a stage's reduced Hessian is not
 /// positive definite). It works on the NLP scaled like the Ipopt session's cold slot
 /// (PlannerNlp::variableScaling / constraintScaling). The same interface as IpoptSession
-/// (ipopt_session.h): prepare() then solve(); not thread-safe.
+/// (ipopt_session.h): prepare() then solve(); not thread-safe. SolveResult::kkt_error is the
+/// unscaled overall NLP error (dual infeasibility, constraint violation, complementarity) as Ipopt
+/// reports it.
 #include <atomic>
 #include <chrono>
 #include <memory>
