@@ -36,7 +36,7 @@ information:                 # the measurement model (channels, noise, rate) is 
     gamma0: [50.0, 20.0, 20.0, 20.0]
 solver:
   method: ipopt                # ipopt: Ipopt with MUMPS (the reference) | structured: our interior-point
-                              # method with a Riccati recursion over the stages and the Fisher border (issue 14)
+                              # method with a Riccati recursion over the stages and the Fisher border (README)
   max_iterations: 400
   tolerance: 1.0e-6           # Ipopt tol
   constraint_tolerance: 1.0e-6

@@ -145,7 +145,7 @@ int main(int argc, char** argv) {
     }
     // Warm chains: replan every `stride` steps from the previous plan's state there (plus a small
     // offset): one dt apart (n40), and N dt / 4 apart (n40_overlap: replans that overlap the
-    // previous plan by three quarters, the replan period that issue 14 asks of the node and runner).
+    // previous plan by three quarters, the replan period planned for the node and the runner).
     auto chains = [&](const std::string& name, int stride, int replans) {
       std::vector<double> ms, it, kkt;
       int ok = 0, runs = 0;
