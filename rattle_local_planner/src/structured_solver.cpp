@@ -493,28 +493,29 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
 
     // Newton system.
     Eigen::VectorXd gphi_x = grad, gphi_s = Eigen::VectorXd::Zero(m);
+    // The barrier's gradient and its primal-dual curvature for one bounded quantity (a variable or a
+    // slack): distances dl, du to its lower and upper bound and their multipliers zl, zu.
+    auto barrierTerms = [&](bool lo, bool up, double dl, double du, double zl, double zu, double* g, double* sig) {
+      *sig = 0.0;
+      if (lo) {
+        *g -= mu / dl - (up ? 0.0 : kKappaD * mu);
+        *sig += zl / dl;
+      }
+      if (up) {
+        *g += mu / du - (lo ? 0.0 : kKappaD * mu);
+        *sig += zu / du;
+      }
+    };
     for (int i = 0; i < n; ++i) {
-      sigx(i) = 0.0;
-      if (isFixed(i)) { gphi_x(i) = 0.0; continue; }
-      if (isL(i)) {
-        gphi_x(i) -= mu / sl(it.x, i) - (isU(i) ? 0.0 : kKappaD * mu);
-        sigx(i) += it.zl(i) / sl(it.x, i);
+      if (isFixed(i)) {
+        sigx(i) = 0.0;
+        gphi_x(i) = 0.0;
+        continue;
       }
-      if (isU(i)) {
-        gphi_x(i) += mu / su(it.x, i) - (isL(i) ? 0.0 : kKappaD * mu);
-        sigx(i) += it.zu(i) / su(it.x, i);
-      }
+      barrierTerms(isL(i), isU(i), sl(it.x, i), su(it.x, i), it.zl(i), it.zu(i), &gphi_x(i), &sigx(i));
     }
     for (int r = 0; r < m; ++r) {
-      sigs(r) = 0.0;
-      if (isSL(r)) {
-        gphi_s(r) -= mu / tl(it.s, r) - (isSU(r) ? 0.0 : kKappaD * mu);
-        sigs(r) += it.vl(r) / tl(it.s, r);
-      }
-      if (isSU(r)) {
-        gphi_s(r) += mu / tu(it.s, r) - (isSL(r) ? 0.0 : kKappaD * mu);
-        sigs(r) += it.vu(r) / tu(it.s, r);
-      }
+      barrierTerms(isSL(r), isSU(r), tl(it.s, r), tu(it.s, r), it.vl(r), it.vu(r), &gphi_s(r), &sigs(r));
     }
     for (int i = 0; i < n; ++i) rx(i) = isFixed(i) ? 0.0 : -(gphi_x(i) + jty(i));
     for (int r = 0; r < m; ++r) {
