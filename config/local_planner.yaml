@@ -37,6 +37,8 @@ information:                 # the measurement model (channels, noise, rate) is 
 solver:
   method: ipopt                # ipopt: Ipopt with MUMPS (the reference) | structured: our interior-point
                               # method with a Riccati recursion over the stages and the Fisher border (README)
+  barrier: monotone            # structured only: monotone (Fiacco-McCormick) | adaptive (Mehrotra's probing,
+                              # monotone as the fallback); measured in the README
   max_iterations: 400
   tolerance: 1.0e-6           # Ipopt tol
   constraint_tolerance: 1.0e-6

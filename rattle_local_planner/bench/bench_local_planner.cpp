@@ -7,7 +7,8 @@
 // time per iteration by phase).
 // Arguments (all optional): source root; world force constraint (world_box | ball | none, default:
 // the file's); executable world force limit per axis in N (default: the robot's untightened tube
-// box, as when no tube status exists). Also reports the mass information diag(F)_m of the plans
+// box, as when no tube status exists). Environment: RATTLE_BENCH_SOLVER=ipopt|structured runs one
+// solver only. Also reports the mass information diag(F)_m of the plans
 // (proportional to sum_k |F_k|^2) and the largest world force component.
 #include <algorithm>
 #include <cstdio>
@@ -49,7 +50,10 @@ int main(int argc, char** argv) {
   rattle::test_support::BenchEntries entries;
   // Both solvers on the same problems: Ipopt (the reference) under local_planner/..., the structured
   // interior-point solver under local_planner/structured/... (with its per-phase profile).
+  // RATTLE_BENCH_SOLVER=ipopt or structured: that solver only (default both).
+  const char* only = std::getenv("RATTLE_BENCH_SOLVER");
   for (const SolverMethod method : {SolverMethod::kIpopt, SolverMethod::kStructured}) {
+    if (only != nullptr && *only != '\0' && std::string(only) != solverMethodNames().name(method)) continue;
     const std::string prefix = method == SolverMethod::kIpopt ? "local_planner/" : "local_planner/structured/";
     LocalPlannerSettings msettings = settings;
     msettings.solver = method;
@@ -69,6 +73,7 @@ int main(int argc, char** argv) {
       phases.factorizations += pr->factorizations;
       phases.second_order_corrections += pr->second_order_corrections;
       phases.forced_steps += pr->forced_steps;
+      phases.monotone_iterations += pr->monotone_iterations;
     };
     auto reportProfile = [&](const std::string& name) {
       if (phases.iterations == 0) return;
@@ -82,13 +87,15 @@ int main(int argc, char** argv) {
       e["line_search_ms_per_iteration"] = 1e3 * phases.line_search_s / it;
       e["factorizations_per_iteration"] = phases.factorizations / it;
       e["forced_steps"] = phases.forced_steps;
+      e["monotone_iteration_fraction"] = phases.monotone_iterations / it;
       const double other = phases.total_s - phases.evaluate_s - phases.assemble_s - phases.factor_s - phases.solve_s -
                            phases.line_search_s;
       std::printf("%-24s per iteration %.2f ms: evaluate %.2f, assemble %.2f, factor %.2f (%.2f factorisations), "
-                  "solve %.2f, line search %.2f, other %.2f; %d second-order corrections, %d forced steps\n",
+                  "solve %.2f, line search %.2f, other %.2f; %d second-order corrections, %d forced steps, %.0f %% monotone\n",
                   name.c_str(), 1e3 * phases.total_s / it, 1e3 * phases.evaluate_s / it, 1e3 * phases.assemble_s / it,
                   1e3 * phases.factor_s / it, phases.factorizations / it, 1e3 * phases.solve_s / it,
-                  1e3 * phases.line_search_s / it, 1e3 * other / it, phases.second_order_corrections, phases.forced_steps);
+                  1e3 * phases.line_search_s / it, 1e3 * other / it, phases.second_order_corrections, phases.forced_steps,
+                  100.0 * phases.monotone_iterations / it);
       phases = StructuredProfile();
     };
     std::vector<double> fisher_mass, world_force_max;

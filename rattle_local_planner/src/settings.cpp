@@ -26,6 +26,12 @@ const model::EnumNames<FisherVariant>& fisherVariantNames() {
   return names;
 }
 
+const model::EnumNames<BarrierStrategy>& barrierStrategyNames() {
+  static const model::EnumNames<BarrierStrategy> names{{"monotone", BarrierStrategy::kMonotone},
+                                                       {"adaptive", BarrierStrategy::kAdaptive}};
+  return names;
+}
+
 const model::EnumNames<SolverMethod>& solverMethodNames() {
   static const model::EnumNames<SolverMethod> names{{"ipopt", SolverMethod::kIpopt},
                                                     {"structured", SolverMethod::kStructured}};
@@ -104,6 +110,7 @@ LocalPlannerSettings LocalPlannerSettings::fromConfig(const ConfigNode& root, co
 
   const ConfigNode so = root["solver"];
   s.solver = so.getEnum("method", solverMethodNames());
+  s.barrier = so.getEnum("barrier", barrierStrategyNames());
   s.max_iterations = so.getIntInRange("max_iterations", 1, std::numeric_limits<int>::max());
   s.tolerance = so.getPositive("tolerance");
   s.constraint_tolerance = so.getPositive("constraint_tolerance");
@@ -127,7 +134,9 @@ std::string LocalPlannerSettings::summary() const {
     << " N (body), world force " << toString(world_force_constraint) << ", |tau|<=" << torque_max_body.transpose()
     << " N m, Fisher " << fisherVariantNames().name(fisher_variant) << ", weighting "
     << model::InformationWeighting::modeNames().name(weighting.mode)
-    << ", solver " << solverMethodNames().name(solver) << ", Hessian " << (exact_hessian ? "exact" : "limited-memory") << ", budget " << wall_time_budget_s << " s";
+    << ", solver " << solverMethodNames().name(solver)
+    << (solver == SolverMethod::kStructured ? std::string(" (") + barrierStrategyNames().name(barrier) + " barrier)" : std::string())
+    << ", Hessian " << (exact_hessian ? "exact" : "limited-memory") << ", budget " << wall_time_budget_s << " s";
   return o.str();
 }
 

@@ -43,6 +43,14 @@ constexpr double kKappaWMinus = 1.0 / 3.0;
 constexpr double kKappaWPlus = 8.0;
 constexpr double kKappaWPlusBar = 100.0;
 constexpr double kMultInitMax = 1e3;   // constr_mult_init_max
+// Adaptive barrier (Nocedal, Waechter and Waltz 2009; Ipopt's mu_strategy adaptive with the
+// probing oracle and the KKT-error globalisation).
+constexpr double kKappaRed = 0.9999;   // adaptive_mu_kkterror_red_fact
+constexpr int kRefs = 4;               // adaptive_mu_kkterror_red_iters
+constexpr double kMonotoneInit = 0.8;  // adaptive_mu_monotone_init_factor
+constexpr double kSigmaMax = 100.0;    // sigma_max
+constexpr double kMuMaxFactor = 1e3;   // mu_max_fact
+constexpr double kMuMax = 1e5;         // mu_max
 // Proximal weight on the separating directions n_kj in the Newton matrix (not in the NLP, so the
 // optimum is unchanged): for an obstacle far away n is free inside a region and has no curvature
 // but its barrier terms', and the warm guess puts it on its bounds (unit outward normals), so
@@ -50,6 +58,13 @@ constexpr double kMultInitMax = 1e3;   // constr_mult_init_max
 // from t0 = 0 and 30 s): 47-215 iterations without, 11-27 with 1e-2, 13-23 with 1e-3, 15-26 with
 // 3e-2, 25-47 with 1e-1, 250-400 with 1.
 constexpr double kNormalProximal = 1e-2;
+// With the adaptive barrier the weight is min(1e-2, 10 mu): mu falls to its floor within a few
+// iterations there, and a fixed 1e-2 then swamps the barrier's curvature (about mu) in n, so that the
+// last dual residual in n shrinks by about 1e-4 per iteration (warm chains stuck at 400 iterations
+// with a KKT error of 1.1-1.4e-6). Measured on the bench (median / max iterations, cold, warm,
+// overlap): 10 mu: 30/67, 12/17, 15/56; 1 mu: 30/91, 48/113, 24/100; 30 mu: 34/73, 15/19, 15/66;
+// 1000 mu: 94/219, 86/106, 89/311.
+constexpr double kNormalProximalPerMu = 10.0;
 
 }  // namespace
 
@@ -168,6 +183,23 @@ struct StructuredSession::Impl {
   void jacTimes(const Eigen::VectorXd& dx, Eigen::VectorXd* out) const {
     out->setZero(m);
     for (size_t i = 0; i < jv.size(); ++i) (*out)(jr[i]) += jv[i] * dx(jc[i]);
+  }
+  /// The Fisher entries f of a trial point x set to the values its Fisher definition rows ask for
+  /// (f - sum_k dF_k / s = 0 is linear in f with unit coefficients and f appears nowhere else in the
+  /// rows), so the rows hold exactly at every trial point; c (the constraints at x) follows. An entry
+  /// whose value would leave less than the fraction-to-the-boundary tau of its distance to a bound at
+  /// `from` keeps its step.
+  void projectFisher(const Eigen::VectorXd& from, double tau, Eigen::VectorXd* x, Eigen::VectorXd* c) const {
+    const int r0 = nlp->fisherRow(), i0 = nlp->fisherIndex();
+    for (int q = 0; q < kNf; ++q) {
+      const int r = r0 + q, i = i0 + q;
+      const size_t si = static_cast<size_t>(i);
+      const double xi = (*x)(i) - d(i) * (*c)(r) / g(r);
+      if (hasL[si] && !(xi - xl(i) >= (1.0 - tau) * (from(i) - xl(i)))) continue;
+      if (hasU[si] && !(xu(i) - xi >= (1.0 - tau) * (xu(i) - from(i)))) continue;
+      (*x)(i) = xi;
+      (*c)(r) = 0.0;
+    }
   }
   /// Unscaled largest violation of the constraint rows (bounds hold strictly at the iterates).
   double unscaledViolation(const Eigen::VectorXd& c) const {
@@ -295,7 +327,76 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
     }
   }
 
+  Eigen::VectorXd bgx(n), bgs(m), rx0(n), rxmu(n), rs0(m), rsmu(m), dx0, ds0, dy0, dxmu, dsmu, dymu;
+  const Eigen::VectorXd zero_m = Eigen::VectorXd::Zero(m);
   double mu = warm ? 1e-5 : 0.1;
+  const bool adaptive = set.barrier == BarrierStrategy::kAdaptive;
+  bool free_mode = true;
+  std::vector<double> refs;  // the last kRefs free-mode errors
+  auto pushRef = [&](double e) {
+    refs.push_back(e);
+    if (static_cast<int>(refs.size()) > kRefs) refs.erase(refs.begin());
+  };
+  auto refMax = [&]() { return refs.empty() ? std::numeric_limits<double>::infinity() : *std::max_element(refs.begin(), refs.end()); };
+  // Average complementarity over every bound of a variable or a slack.
+  auto avgCompl = [&]() {
+    double sum = 0.0;
+    int cnt = 0;
+    for (int i = 0; i < n; ++i) {
+      if (isL(i)) { sum += sl(it.x, i) * it.zl(i); ++cnt; }
+      if (isU(i)) { sum += su(it.x, i) * it.zu(i); ++cnt; }
+    }
+    for (int r = 0; r < m; ++r) {
+      if (isSL(r)) { sum += tl(it.s, r) * it.vl(r); ++cnt; }
+      if (isSU(r)) { sum += tu(it.s, r) * it.vu(r); ++cnt; }
+    }
+    return cnt > 0 ? sum / cnt : 0.0;
+  };
+  double mu_max = kMuMax;  // set at the first iteration
+  // Mehrotra's probing: the complementarity the affine-scaling step (d0) would reach with the
+  // largest primal and dual steps that keep the bounds, mu_aff; then mu = (mu_aff / mu_avg)^3 mu_avg.
+  auto probeMu = [&]() {
+    double ap = 1.0, ad = 1.0;
+    auto primalLimit = [&](bool has, double dist, double step) {
+      if (has && step < 0.0) ap = std::min(ap, -dist / step);
+    };
+    auto dualLimit = [&](bool has, double z, double dz) {
+      if (has && dz < 0.0) ad = std::min(ad, -z / dz);
+    };
+    // Affine bound-multiplier steps: dz = -z - z / dist * d(dist).
+    for (int i = 0; i < n; ++i) {
+      primalLimit(isL(i), sl(it.x, i), dx0(i));
+      primalLimit(isU(i), su(it.x, i), -dx0(i));
+      dualLimit(isL(i), it.zl(i), -it.zl(i) - it.zl(i) / sl(it.x, i) * dx0(i));
+      dualLimit(isU(i), it.zu(i), -it.zu(i) + it.zu(i) / su(it.x, i) * dx0(i));
+    }
+    for (int r = 0; r < m; ++r) {
+      primalLimit(isSL(r), tl(it.s, r), ds0(r));
+      primalLimit(isSU(r), tu(it.s, r), -ds0(r));
+      dualLimit(isSL(r), it.vl(r), -it.vl(r) - it.vl(r) / tl(it.s, r) * ds0(r));
+      dualLimit(isSU(r), it.vu(r), -it.vu(r) + it.vu(r) / tu(it.s, r) * ds0(r));
+    }
+    double sum = 0.0;
+    int cnt = 0;
+    auto add = [&](bool has, double dist, double step, double z) {
+      if (!has) return;
+      const double dz = -z - z / dist * step;
+      sum += (dist + ap * step) * (z + ad * dz);
+      ++cnt;
+    };
+    for (int i = 0; i < n; ++i) {
+      add(isL(i), sl(it.x, i), dx0(i), it.zl(i));
+      add(isU(i), su(it.x, i), -dx0(i), it.zu(i));
+    }
+    for (int r = 0; r < m; ++r) {
+      add(isSL(r), tl(it.s, r), ds0(r), it.vl(r));
+      add(isSU(r), tu(it.s, r), -ds0(r), it.vu(r));
+    }
+    const double mu_avg = avgCompl();
+    if (cnt == 0 || !(mu_avg > 0.0) || !std::isfinite(sum)) return mu;
+    const double sigma = std::min(kSigmaMax, std::pow(std::max(0.0, sum / cnt) / mu_avg, 3.0));
+    return std::min(mu_max, std::max(mu_min, sigma * mu_avg));
+  };
   double delta_last = 0.0;
   Eigen::VectorXd dx, ds, dy, dzl, dzu, dvl, dvu, sigx(n), sigs(m), diagx(n), diags(m);
   Eigen::VectorXd rx(n), rs(m), rE(m), rI(m), cond_rx(n), ry(m), tmp;
@@ -410,6 +511,7 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
     }
     keepIfBest(it.x, c, f);
     if (iter == 0) {
+      mu_max = std::min(kMuMax, std::max(mu, kMuMaxFactor * avgCompl()));
       const double th0 = theta(c, it.s);
       theta_max = 1e4 * std::max(1.0, th0);
       theta_min = 1e-4 * std::max(1.0, th0);
@@ -418,10 +520,11 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
     I.jacT(it.y, &jty);
     double dual = 0.0, primal = 0.0, sum_mult = 0.0, sum_z = 0.0;
     double dual_unscaled = 0.0, primal_unscaled = 0.0;  // in the NLP's own units (as Ipopt reports its error)
-    int n_mult = 0, n_z = 0;
+    int n_mult = 0, n_z = 0, worst_dual = -1;
     for (int i = 0; i < n; ++i) {
       if (isFixed(i)) continue;
       const double di = std::abs(grad(i) + jty(i) - it.zl(i) + it.zu(i));
+      if (di > dual) worst_dual = i;
       dual = std::max(dual, di);
       dual_unscaled = std::max(dual_unscaled, di * I.d(i));
       if (isL(i)) { sum_z += it.zl(i); ++n_z; }
@@ -465,8 +568,8 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
         const double v = std::abs(isIneq(r) ? c(r) - it.s(r) : c(r));
         if (v > wv) { wv = v; worst = r; }
       }
-      std::printf("[structured] it %3d  f %.8e  inf_pr %.2e (row %d)  inf_du %.2e  mu %.1e  delta %.1e\n", iter, f,
-                  primal, worst, dual, mu, delta_last);
+      std::printf("[structured] it %3d  f %.8e  inf_pr %.2e (row %d)  inf_du %.2e (variable %d)  mu %.1e  delta %.1e\n",
+                  iter, f, primal, worst, dual, worst_dual, mu, delta_last);
     }
     if (err0 <= tol && viol <= set.constraint_tolerance) {
       outcome = Outcome::kConverged;
@@ -484,42 +587,69 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
       outcome = Outcome::kTimeout;
       break;
     }
-    // Monotone barrier update.
-    while (mu > mu_min && std::max({dual / s_d, primal, complErr(mu) / s_c}) <= kKappaEps * mu) {
-      mu = std::max(mu_min, std::min(kKappaMu * mu, std::pow(mu, kThetaMu)));
-      filter.clear();
+    // Barrier parameter. Adaptive (free mode): mu is chosen after the factorisation by Mehrotra's
+    // probing (below). Globalisation: a free-mode iterate has to reduce the overall error err0 below
+    // kKappaRed times the largest of the last kRefs free-mode errors; otherwise the method goes to
+    // the fixed mode, the monotone Fiacco-McCormick strategy from kMonotoneInit times the average
+    // complementarity, and returns to the free mode when that barrier problem is solved or the
+    // error has dropped below the reference. Monotone strategy (settings): Fiacco-McCormick only.
+    if (adaptive && free_mode) {
+      if (iter > 0 && err0 > kKappaRed * refMax()) {
+        free_mode = false;
+        mu = std::min(mu_max, std::max(mu_min, kMonotoneInit * avgCompl()));
+        filter.clear();
+      } else {
+        pushRef(err0);
+      }
+    } else if (adaptive) {
+      const bool solved = std::max({dual / s_d, primal, complErr(mu) / s_c}) <= kKappaEps * mu;
+      if (solved || err0 <= kKappaRed * refMax()) {
+        free_mode = true;
+        refs.clear();
+        pushRef(err0);
+      }
+    } else {
+      while (mu > mu_min && std::max({dual / s_d, primal, complErr(mu) / s_c}) <= kKappaEps * mu) {
+        mu = std::max(mu_min, std::min(kKappaMu * mu, std::pow(mu, kThetaMu)));
+        filter.clear();
+      }
     }
-    const double tau = std::max(kTauMin, 1.0 - mu);
+    if (!free_mode || !adaptive) ++profile_.monotone_iterations;
 
-    // Newton system.
-    Eigen::VectorXd gphi_x = grad, gphi_s = Eigen::VectorXd::Zero(m);
-    // The barrier's gradient and its primal-dual curvature for one bounded quantity (a variable or a
-    // slack): distances dl, du to its lower and upper bound and their multipliers zl, zu.
+    // Newton system. Its matrix does not depend on mu and its right-hand side is affine in mu: the
+    // step is d0 + mu dmu (d0: the affine-scaling step, mu = 0; dmu: the centring direction).
+    // The barrier's gradient per unit mu and its primal-dual curvature for one bounded quantity (a
+    // variable or a slack): distances dl, du to its lower and upper bound and their multipliers zl, zu.
     auto barrierTerms = [&](bool lo, bool up, double dl, double du, double zl, double zu, double* g, double* sig) {
       *sig = 0.0;
+      *g = 0.0;
       if (lo) {
-        *g -= mu / dl - (up ? 0.0 : kKappaD * mu);
+        *g -= 1.0 / dl - (up ? 0.0 : kKappaD);
         *sig += zl / dl;
       }
       if (up) {
-        *g += mu / du - (lo ? 0.0 : kKappaD * mu);
+        *g += 1.0 / du - (lo ? 0.0 : kKappaD);
         *sig += zu / du;
       }
     };
     for (int i = 0; i < n; ++i) {
       if (isFixed(i)) {
         sigx(i) = 0.0;
-        gphi_x(i) = 0.0;
+        bgx(i) = 0.0;
         continue;
       }
-      barrierTerms(isL(i), isU(i), sl(it.x, i), su(it.x, i), it.zl(i), it.zu(i), &gphi_x(i), &sigx(i));
+      barrierTerms(isL(i), isU(i), sl(it.x, i), su(it.x, i), it.zl(i), it.zu(i), &bgx(i), &sigx(i));
     }
     for (int r = 0; r < m; ++r) {
-      barrierTerms(isSL(r), isSU(r), tl(it.s, r), tu(it.s, r), it.vl(r), it.vu(r), &gphi_s(r), &sigs(r));
+      barrierTerms(isSL(r), isSU(r), tl(it.s, r), tu(it.s, r), it.vl(r), it.vu(r), &bgs(r), &sigs(r));
     }
-    for (int i = 0; i < n; ++i) rx(i) = isFixed(i) ? 0.0 : -(gphi_x(i) + jty(i));
+    for (int i = 0; i < n; ++i) {
+      rx0(i) = isFixed(i) ? 0.0 : -(grad(i) + jty(i));
+      rxmu(i) = isFixed(i) ? 0.0 : -bgx(i);
+    }
     for (int r = 0; r < m; ++r) {
-      rs(r) = isIneq(r) ? -(gphi_s(r) - it.y(r)) : 0.0;
+      rs0(r) = isIneq(r) ? it.y(r) : 0.0;
+      rsmu(r) = isIneq(r) ? -bgs(r) : 0.0;
       rE(r) = isIneq(r) ? 0.0 : -c(r);
       rI(r) = isIneq(r) ? -(c(r) - it.s(r)) : 0.0;
     }
@@ -532,10 +662,11 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
     // 60-215 iterations crawling in n with delta_w = 2e-3 on every variable, as Ipopt adds it).
     // Otherwise on every variable, as Ipopt does.
     bool damp_all = false;
+    const double prox = adaptive ? std::min(kNormalProximal, kNormalProximalPerMu * mu) : kNormalProximal;
     for (int trial = 0; trial < 200; ++trial) {
       for (int i = 0; i < n; ++i) {
         diagx(i) = isFixed(i) ? 0.0 : sigx(i) + (damp_all || I.damped[static_cast<size_t>(i)] ? delta : 0.0);
-        if (I.undamped[static_cast<size_t>(i)]) diagx(i) += kNormalProximal;
+        if (I.undamped[static_cast<size_t>(i)]) diagx(i) += prox;
       }
       for (int r = 0; r < m; ++r) diags(r) = isIneq(r) ? sigs(r) : 0.0;
       auto ta = Clock::now();
@@ -563,12 +694,26 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
       break;
     }
     if (delta > 0.0) delta_last = delta;
-    solveFull(rx, rs, rE, rI, &dx, &ds, &dy);
-    if (!dx.allFinite() || !dy.allFinite()) {
+    solveFull(rx0, rs0, rE, rI, &dx0, &ds0, &dy0);
+    solveFull(rxmu, rsmu, zero_m, zero_m, &dxmu, &dsmu, &dymu);
+    if (!dx0.allFinite() || !dy0.allFinite() || !dxmu.allFinite() || !dymu.allFinite()) {
       outcome = Outcome::kFailed;
       why = "Newton step not finite";
       break;
     }
+    if (adaptive && free_mode) {
+      const double mu_new = probeMu();
+      if (mu_new != mu) filter.clear();
+      mu = mu_new;
+    }
+    const double tau = std::max(kTauMin, 1.0 - mu);
+    dx = dx0 + mu * dxmu;
+    ds = ds0 + mu * dsmu;
+    dy = dy0 + mu * dymu;
+    rx = rx0 + mu * rxmu;
+    rs = rs0 + mu * rsmu;
+    const Eigen::VectorXd gphi_x = grad + mu * bgx;
+    const Eigen::VectorXd gphi_s = mu * bgs;
     auto boundDuals = [&](const Eigen::VectorXd& dx_, const Eigen::VectorXd& ds_) {
       dzl.setZero(n);
       dzu.setZero(n);
@@ -644,11 +789,16 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
     double rel_step = 0.0;
     for (int i = 0; i < n; ++i) rel_step = std::max(rel_step, std::abs(dx(i)) / (1.0 + std::abs(it.x(i))));
     const bool tiny = rel_step < 10.0 * std::numeric_limits<double>::epsilon() && th < 1e-8;
+    // Constraints and objective at a trial point, its Fisher entries projected onto their rows.
+    auto evaluateTrial = [&]() {
+      I.constraints(xt, &ct);
+      I.projectFisher(it.x, tau, &xt, &ct);
+      ft = I.objective(xt);
+    };
     for (int ls = 0; ; ++ls) {
       xt = it.x + alpha * dx;
       st = it.s + alpha * ds;
-      ft = I.objective(xt);
-      I.constraints(xt, &ct);
+      evaluateTrial();
       const double th_t = theta(ct, st);
       const double phi_t = barrier(ft, xt, st);
       if (tiny || acceptable(th_t, phi_t, alpha, &ftype)) {
@@ -671,8 +821,7 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
           alpha_soc = primalStepMax(sdx, sds);
           xt = it.x + alpha_soc * sdx;
           st = it.s + alpha_soc * sds;
-          ft = I.objective(xt);
-          I.constraints(xt, &ct);
+          evaluateTrial();
           const double th_s = theta(ct, st);
           const double phi_s = barrier(ft, xt, st);
           if (acceptable(th_s, phi_s, alpha, &ftype)) {
@@ -703,7 +852,7 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
       alpha = std::max(alpha, alpha_min);
       xt = it.x + alpha * dx;
       st = it.s + alpha * ds;
-      I.constraints(xt, &ct);
+      evaluateTrial();
       filter.clear();
     } else {
       consecutive_forced = 0;

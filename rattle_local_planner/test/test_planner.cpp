@@ -1,5 +1,6 @@
 // Closed problems on the ISS two-walls scenario: information gain, switching off, clearance,
 // goal, warm start, budget and input validation.
+#include <cstdlib>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -27,6 +28,20 @@ class IssPlannerTest : public ::testing::Test {
     // Results must not depend on this machine's speed: the budget here is iterations, not time.
     // (120 s was not enough: under qemu-aarch64 a cold solve takes 80-120 s of wall clock.)
     settings.wall_time_budget_s = 1e6;
+    // RATTLE_TEST_SOLVER=ipopt|structured and RATTLE_TEST_BARRIER=monotone|adaptive run the suite
+    // with another solver than config/local_planner.yaml's; RATTLE_TEST_PRINT=<level> prints its
+    // iterations.
+    if (const char* v = std::getenv("RATTLE_TEST_SOLVER")) {
+      const SolverMethod* m = solverMethodNames().find(v);
+      ASSERT_NE(m, nullptr) << "RATTLE_TEST_SOLVER=" << v << ": expected one of " << solverMethodNames().list();
+      settings.solver = *m;
+    }
+    if (const char* v = std::getenv("RATTLE_TEST_BARRIER")) {
+      const BarrierStrategy* b = barrierStrategyNames().find(v);
+      ASSERT_NE(b, nullptr) << "RATTLE_TEST_BARRIER=" << v << ": expected one of " << barrierStrategyNames().list();
+      settings.barrier = *b;
+    }
+    if (const char* v = std::getenv("RATTLE_TEST_PRINT")) settings.print_level = std::atoi(v);
     scenario = model::Scenario::load(iss::sourcePath("config/scenarios/iss_two_walls.yaml"));
     // The benign profile's measurement model: under the flight profile's 16x gyro noise the
     // information term is far weaker and, from the scenario prior, the warm start from the shifted

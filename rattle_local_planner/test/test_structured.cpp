@@ -3,7 +3,9 @@
 // active, information term on and off).
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -172,8 +174,9 @@ double minClearanceSlack(const LocalPlan& p, const PlanRequest& req) {
 
 }  // namespace
 
-// Same optimum as Ipopt on the same problems: cold from the prior, warm one step later, on a
-// segment where the walls' clearance is active, with the information term on and off.
+// Same optimum as Ipopt on the same problems, with both barrier strategies: cold from the prior,
+// warm one step later, on a segment where the walls' clearance is active, with the information term
+// on and off.
 TEST_F(StructuredTest, SameOptimumAsIpopt) {
   settings.tolerance = 1e-8;  // both solvers converged tightly: the comparison is of optima, not of stopping points
   LocalPlannerSettings structured = settings;
@@ -185,10 +188,17 @@ TEST_F(StructuredTest, SameOptimumAsIpopt) {
                         {"start, obstacle on the path, information off", 0.0, false, true},
                         {"between the walls, information on", 30.0, true, false},
                         {"between the walls, information off", 30.0, false, false}};
+  const BarrierStrategy barriers[] = {BarrierStrategy::kMonotone, BarrierStrategy::kAdaptive};
   int active = 0;
   for (const Case& cs : cases) {
     LocalPlanner ip(settings, iss::issMeasurementModel(scenario));
-    LocalPlanner st(structured, iss::issMeasurementModel(scenario));
+    // The structured solver with each barrier strategy.
+    std::vector<std::unique_ptr<LocalPlanner>> st;
+    for (const BarrierStrategy b : barriers) {
+      LocalPlannerSettings sb = structured;
+      sb.barrier = b;
+      st.emplace_back(new LocalPlanner(sb, iss::issMeasurementModel(scenario)));
+    }
     PlanRequest req = iss::issRequest(scenario, reference, cs.t0);
     if (cs.obstacle_on_path) {
       model::Ellipsoid e;
@@ -205,30 +215,34 @@ TEST_F(StructuredTest, SameOptimumAsIpopt) {
     }
     for (int step = 0; step < 2; ++step) {
       const LocalPlan a = ip.plan(req);
-      const LocalPlan b = st.plan(req);
       ASSERT_EQ(a.status, PlanStatus::kSolved) << cs.name << " step " << step << ": " << a.message;
-      ASSERT_EQ(b.status, PlanStatus::kSolved) << cs.name << " step " << step << ": " << b.message;
-      EXPECT_EQ(b.warm_started, step > 0);
-      const double rel = std::abs(a.objective - b.objective) / std::max(1.0, std::abs(a.objective));
-      const double slack = minClearanceSlack(b, req);
-      std::printf("%s, %s: objective Ipopt %.10g (%d it) structured %.10g (%d it), rel diff %.2e, violation %.1e, "
-                  "min clearance slack %.2e m\n",
-                  cs.name, step == 0 ? "cold" : "warm", a.objective, a.iterations, b.objective, b.iterations, rel,
-                  b.max_constraint_violation, slack);
-      EXPECT_LT(rel, 1e-6) << cs.name << " step " << step;
-      EXPECT_LE(b.max_constraint_violation, settings.constraint_tolerance) << cs.name;
-      if (cs.obstacle_on_path) {
-        // Active: within the support function's smoothing (support_epsilon, conservative) of the bound.
-        EXPECT_EQ(b.relaxed_nodes, 0) << cs.name << " step " << step;
-        EXPECT_LT(std::abs(slack), 2.0 * settings.support_epsilon_m) << cs.name << " step " << step;
-        ++active;
+      for (size_t si = 0; si < st.size(); ++si) {
+        const char* barrier = barrierStrategyNames().name(barriers[si]);
+        const LocalPlan b = st[si]->plan(req);
+        ASSERT_EQ(b.status, PlanStatus::kSolved) << cs.name << " step " << step << " (" << barrier << "): " << b.message;
+        EXPECT_EQ(b.warm_started, step > 0);
+        const double rel = std::abs(a.objective - b.objective) / std::max(1.0, std::abs(a.objective));
+        const double slack = minClearanceSlack(b, req);
+        std::printf("%s, %s: objective Ipopt %.10g (%d it) structured, %s barrier %.10g (%d it), rel diff %.2e, "
+                    "violation %.1e, min clearance slack %.2e m\n",
+                    cs.name, step == 0 ? "cold" : "warm", a.objective, a.iterations, barrier, b.objective, b.iterations,
+                    rel, b.max_constraint_violation, slack);
+        EXPECT_LT(rel, 1e-6) << cs.name << " step " << step << " (" << barrier << ")";
+        EXPECT_LE(b.max_constraint_violation, settings.constraint_tolerance) << cs.name << " (" << barrier << ")";
+        if (cs.obstacle_on_path) {
+          // Active: within the support function's smoothing (support_epsilon, conservative) of the bound.
+          EXPECT_EQ(b.relaxed_nodes, 0) << cs.name << " step " << step;
+          EXPECT_LT(std::abs(slack), 2.0 * settings.support_epsilon_m) << cs.name << " step " << step;
+          ++active;
+        }
+        // Positions and velocities: between the walls the optimum is flat along some directions (measured:
+        // 9 mm apart at objectives 4.6e-7 apart, relative).
+        double dx = 0.0;
+        for (size_t k = 0; k < a.x.size(); ++k) dx = std::max(dx, (a.x[k] - b.x[k]).head<6>().cwiseAbs().maxCoeff());
+        std::printf("  largest position / velocity difference %.2e, relaxed nodes %d, required clearance %.3f\n", dx,
+                    b.relaxed_nodes, b.required_clearance_m);
+        EXPECT_LT(dx, 2e-2) << cs.name << " step " << step << " (" << barrier << "): the plans differ";
       }
-      // Positions and velocities: between the walls the optimum is flat along some directions (measured:
-      // 9 mm apart at objectives 4.6e-7 apart, relative).
-      double dx = 0.0;
-      for (size_t k = 0; k < a.x.size(); ++k) dx = std::max(dx, (a.x[k] - b.x[k]).head<6>().cwiseAbs().maxCoeff());
-      std::printf("  largest position / velocity difference %.2e, relaxed nodes %d, required clearance %.3f\n", dx, b.relaxed_nodes, b.required_clearance_m);
-      EXPECT_LT(dx, 2e-2) << cs.name << " step " << step << ": the plans differ";
       // Next: one step later from the plan's state (warm start from each solver's own solution).
       req.t0_s += settings.dt_s;
       req.x0 = a.x[1];

@@ -50,6 +50,13 @@ enum class SolverMethod {
 };
 const model::EnumNames<SolverMethod>& solverMethodNames();  ///< ipopt, structured
 
+/// How the structured solver updates its barrier parameter (Ipopt always runs adaptive).
+enum class BarrierStrategy {
+  kMonotone,  ///< Fiacco-McCormick: mu decreased when its barrier problem is solved
+  kAdaptive,  ///< Mehrotra's probing each iteration, monotone as the fallback (structured_solver.cpp)
+};
+const model::EnumNames<BarrierStrategy>& barrierStrategyNames();  ///< monotone, adaptive
+
 struct LocalPlannerSettings {
   // Horizon
   int horizon_steps{40};  ///< N
@@ -88,6 +95,7 @@ struct LocalPlannerSettings {
 
   // Solver
   SolverMethod solver{SolverMethod::kIpopt};
+  BarrierStrategy barrier{BarrierStrategy::kMonotone};  ///< structured solver only
   int max_iterations{400};
   double tolerance{1e-6};             ///< Ipopt tol (scaled NLP error)
   double constraint_tolerance{1e-6};  ///< Ipopt constr_viol_tol and the feasibility test of the best iterate

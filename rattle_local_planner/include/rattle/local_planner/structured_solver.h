@@ -4,10 +4,13 @@
 /// problem's structure (stage_kkt.h: a Riccati recursion over the stages and a Schur complement for
 /// the Fisher border) instead of a general sparse LDL^T. The algorithm follows Ipopt's (Waechter and
 /// Biegler 2006), written here from the paper: inequality rows with slacks, a log barrier on the
-/// variable and slack bounds with the monotone (Fiacco-McCormick) barrier update, the
-/// fraction-to-the-boundary rule, a filter line search with second-order corrections, and the
-/// inertia correction delta_w (the Riccati recursion tells when a stage's reduced Hessian is not
-/// positive definite). It works on the NLP scaled like the Ipopt session's cold slot
+/// variable and slack bounds with the monotone (Fiacco-McCormick) barrier update or the adaptive one
+/// (Mehrotra's probing with a monotone fallback, Nocedal, Waechter and Waltz 2009; settings'
+/// `barrier`), the fraction-to-the-boundary rule, a filter line search with second-order
+/// corrections, and the inertia correction delta_w (the Riccati recursion tells when a stage's
+/// reduced Hessian is not positive definite). At every trial point the 7 Fisher entries are set to
+/// the values their definition rows ask for (the rows are linear in them), so that those rows, the
+/// most non-linear ones, never drive the filter. It works on the NLP scaled like the Ipopt session's cold slot
 /// (PlannerNlp::variableScaling / constraintScaling). The same interface as IpoptSession
 /// (ipopt_session.h): prepare() then solve(); not thread-safe. SolveResult::kkt_error is the
 /// unscaled overall NLP error (dual infeasibility, constraint violation, complementarity) as Ipopt
@@ -36,6 +39,7 @@ struct StructuredProfile {
   int factorizations{0};
   int second_order_corrections{0};
   int forced_steps{0};  ///< line search failures taken as a short step (no restoration phase)
+  int monotone_iterations{0};  ///< iterations in the adaptive barrier's fixed (monotone) mode
 };
 
 class StructuredSession {
