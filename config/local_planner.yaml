@@ -35,12 +35,12 @@ information:                 # the measurement model (channels, noise, rate) is 
     variance_floor: [0.03, 1.0e-4, 1.0e-4, 1.0e-4]   # sigma_n on the variances of [m, Ixx, Iyy, Izz]
     gamma0: [50.0, 20.0, 20.0, 20.0]
 solver:
-  method: ipopt                # ipopt: Ipopt with MUMPS (the reference) | structured: our interior-point
-                              # method with a Riccati recursion over the stages and the Fisher border (README)
+  method: structured           # structured: our interior-point method with a Riccati recursion over the
+                              # stages and the Fisher border | ipopt: Ipopt with MUMPS (the reference); README
   barrier: monotone            # structured only: monotone (Fiacco-McCormick) | adaptive (Mehrotra's probing,
                               # monotone as the fallback); measured in the README
   max_iterations: 400
-  tolerance: 1.0e-6           # Ipopt tol
+  tolerance: 1.0e-6           # overall NLP error (Ipopt's tol; the structured solver uses the same test)
   constraint_tolerance: 1.0e-6
   wall_time_budget: 4.0       # s of wall clock per solve (a third of T_l); then the best feasible iterate
   exact_hessian: true         # false: limited-memory quasi-Newton (comparison only)

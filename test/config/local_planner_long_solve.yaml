@@ -32,7 +32,9 @@ information:
     variance_floor: [0.03, 1.0e-4, 1.0e-4, 1.0e-4]   # sigma_n on the variances of [m, Ixx, Iyy, Izz]
     gamma0: [50.0, 20.0, 20.0, 20.0]
 solver:
-  method: ipopt                # ipopt | structured (config/local_planner.yaml)
+  method: ipopt                # ipopt | structured (config/local_planner.yaml); Ipopt here: this test needs
+                              # solves that run to their budget at an unreachable tolerance, which Ipopt does
+  barrier: monotone            # structured only: monotone | adaptive
   max_iterations: 100000
   tolerance: 1.0e-30          # Ipopt tol
   constraint_tolerance: 1.0e-30
