@@ -44,7 +44,11 @@ solver:
   exact_hessian: true         # false: limited-memory quasi-Newton (comparison only)
   warm_start: true
   print_level: 0
-node:                         # the ROS node (rattle_local_planner_node); the in-process runner replans every N dt
-  replan_period: 12.0         # s of ROS time between periodic replans (T_l = N dt); live-tunable
+node:                         # replanning (the ROS node and the in-process runner) and the node's inputs
+  replan_period: 3.0          # s between periodic replans (and at each new global plan), 0 < period <= N dt:
+                              # N dt / 4, so each plan is replaced after a quarter of its horizon and the next
+                              # solve is warm-started from it shifted; live-tunable on the node
+  replan_start: plan          # plan: from the current plan's state at t0 when the robot is within the tube's
+                              # position extents of it, else from the estimate | measured: from the estimate
   max_state_age: 1.0          # s; older odometry is stale and the plan is skipped
   tube_status_timeout: 1.0    # s; an older tube status no longer limits the plan's world force

@@ -24,7 +24,7 @@ rattle_add_node(rattle_local_planner_node SOURCES node/local_planner_node.cpp no
 if(NOT RATTLE_CORES_ONLY)
   rattle_add_gtest(rattle_local_planner_node_tuning_test
     SOURCES test/test_node_tuning.cpp node/local_planner_tuning.cpp
-    DEPS rattle_local_planner rattle_node_common)
+    DEPS rattle_local_planner rattle_node_common rattle_mission)
   # The node's output messages (node/local_plan_messages.cpp), without a roscore.
   rattle_add_gtest(rattle_local_planner_node_messages_test
     SOURCES test/test_plan_messages.cpp node/local_plan_messages.cpp

@@ -1,6 +1,6 @@
 # rattle_mission: the flight loop's glue (called by the nodes) and the in-process mission runner.
 rattle_add_core(rattle_mission
-  SOURCES src/glue.cpp src/runner.cpp src/mission_loop.cpp src/plan_log.cpp src/flight_trace.cpp src/run_json.cpp
+  SOURCES src/glue.cpp src/replan.cpp src/runner.cpp src/mission_loop.cpp src/plan_log.cpp src/flight_trace.cpp src/run_json.cpp
   DEPS rattle_sim rattle_estimator rattle_global_planner rattle_local_planner rattle_tube_mpc)
 
 # The runner as a program: make mission SCENARIO=... SEEDS=... WEIGHTING=... OUT=...
@@ -13,7 +13,7 @@ if(NOT RATTLE_CORES_ONLY)
 endif()
 
 rattle_add_gtest(rattle_mission_test
-  SOURCES test/test_glue.cpp test/test_runner_io.cpp
+  SOURCES test/test_glue.cpp test/test_runner_io.cpp test/test_replan_switch.cpp
   DEPS rattle_mission)
 
 rattle_add_benchmark(rattle_bench_mission SOURCES bench/bench_mission.cpp DEPS rattle_mission)

@@ -35,15 +35,22 @@ def med(v):
 
 
 def ratios(runs, weighted_only=True, num="achieved_variance", den="predicted_variance"):
-    """num / den per parameter over the complete plans (with the weight on, if weighted_only)."""
+    """num / den per parameter over the plans (with the weight on, if weighted_only): a complete plan
+    over its horizon; a plan replaced before its horizon ended (overlapping replans) over the part
+    flown, where the plan's prediction is its predicted_part_variance (its first flown_steps steps)."""
     out = [[] for _ in range(4)]
     pairs = [[] for _ in range(4)]
     for r in runs:
         for p in r.get("plans", []):
-            if not p.get("complete") or num not in p or den not in p:
+            d = den
+            if not p.get("complete"):
+                if den != "predicted_variance" or not p.get("flown_steps") or "predicted_part_variance" not in p:
+                    continue
+                d = "predicted_part_variance"
+            if num not in p or d not in p:
                 continue
             for i in range(4):
-                pv, av = p[den][i], p[num][i]
+                pv, av = p[d][i], p[num][i]
                 if pv is None or av is None or not pv > 0 or not av > 0:
                     continue
                 if weighted_only and not p["gamma"][i] > 0:

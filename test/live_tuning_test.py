@@ -42,7 +42,7 @@ class LiveTuningTest(unittest.TestCase):
         c = client.get_configuration(timeout=10.0)
         self.assertAlmostEqual(c["alpha"], 2.2)              # config/local_planner.yaml
         self.assertAlmostEqual(c["gamma0_m"], 50.0)
-        self.assertAlmostEqual(c["replan_period"], 12.0)     # its node block
+        self.assertAlmostEqual(c["replan_period"], 3.0)      # its node block (N dt / 4)
         self.assertEqual(c["weighting_mode"], 1)             # the scenario's: covariance
 
         c = client.update_configuration({"alpha": -1.0})

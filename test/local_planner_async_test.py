@@ -97,7 +97,7 @@ class LocalPlannerAsyncTest(unittest.TestCase):
         self.assertAlmostEqual(info1.prior_variance[0], VAR_M_FIRST, places=9)
         self.assertAlmostEqual(plan1.points[0].position.x, START[0], places=6)
 
-        # The global plan received during the solve: a re-plan right after (no timer: period 100 s),
+        # The global plan received during the solve: a re-plan right after (the timer first fires at 12 s),
         # with the newest estimate and odometry.
         self.assertTrue(wait_for(self.lock, lambda: len(self.plans) >= 2 and len(self.infos) >= 2, 60.0), "no re-plan")
         with self.lock:

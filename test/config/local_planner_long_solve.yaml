@@ -41,6 +41,7 @@ solver:
   warm_start: true
   print_level: 0
 node:
-  replan_period: 100.0        # s: no periodic replan during the test (only the ones it triggers)
+  replan_period: 12.0         # s: the longest period (N dt): no periodic replan before the test's own replans end
+  replan_start: measured      # each solve starts from the test's odometry
   max_state_age: 1.0
   tube_status_timeout: 1.0
