@@ -48,7 +48,8 @@ std::string checkGlobalPlan(const rattle::Trajectory& m, const std::string& fram
 struct Snapshot {
   std::string why;
   std::shared_ptr<const GlobalPlan> global;
-  model::State x0{model::State::Zero()};
+  model::State x0{model::State::Zero()};  ///< the start state (mission::replanStart)
+  bool from_plan{false};                  ///< x0 is the current plan's state at `stamp`, not the odometry
   ros::Time stamp;
   model::Theta theta{model::Theta::Zero()};
   model::Mat4 covariance{model::Mat4::Identity()};

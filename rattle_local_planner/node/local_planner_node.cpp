@@ -3,6 +3,12 @@
 // the settings and live tuning local_planner_tuning.h; the planning itself is
 // rattle::local_planner::LocalPlanner.
 //
+// Replanning (mission::ReplanSettings, the `node` block; the in-process runner reads the same):
+// every node.replan_period (N dt / 4 by default: the plans overlap, each solve is warm-started from
+// the previous solution shifted to its t0) and at each new global plan; by node.replan_start, a plan
+// starts at the published plan's state at t0 when the robot is inside the tube around it, so the
+// tube MPC's reference continues without a jump.
+//
 // Threads: the ROS callbacks (odometry, estimate, obstacles, global plan, replan timer) run in the
 // ros::spin() thread and only validate and store inputs under `mu_`, then post a replan request.
 // One worker thread owns the planner: it takes a snapshot of the newest inputs under `mu_`, solves
@@ -29,6 +35,7 @@
 #include "rattle/estimator/settings.h"
 #include "rattle/local_planner/local_planner.h"
 #include "rattle/mission/glue.h"
+#include "rattle/mission/replan.h"
 #include "rattle/model/scenario.h"
 #include "rattle/msgs/conversions.h"
 #include "rattle/msgs/names.h"
@@ -82,6 +89,7 @@ class LocalPlannerNode {
         reconfigure_(pnh) {
     const local_planner_node::NodeSettings& ns = tuning_.current().node;
     replan_period_s_ = ns.replan_period_s;
+    replan_start_ = ns.replan_start;
     max_state_age_s_ = ns.max_state_age_s;
     tube_status_timeout_s_ = ns.tube_status_timeout_s;
     timer_.setDeadline(ns.replan_period_s);
@@ -110,8 +118,9 @@ class LocalPlannerNode {
     obstacles_sub_ = nh.subscribe(names::kObstacles, 2, &LocalPlannerNode::onObstacles, this);
     tube_sub_ = nh.subscribe(names::kTubeStatus, 2, &LocalPlannerNode::onTubeStatus, this);
     replan_timer_ = nh.createTimer(ros::Duration(replan_period_s_.load()), [this](const ros::TimerEvent&) { request("period"); });
-    ROS_INFO("%s: %s; replan every %.1f s (solves on a worker thread)", kNodeName, settings_.summary().c_str(),
-             replan_period_s_.load());
+    ROS_INFO("%s: %s; replan every %.1f s from the %s (solves on a worker thread)", kNodeName,
+             settings_.summary().c_str(), replan_period_s_.load(),
+             replan_start_ == mission::ReplanStart::kPlan ? "plan's state inside the tube" : "estimate");
   }
 
   ~LocalPlannerNode() { stop(); }
@@ -278,8 +287,9 @@ class LocalPlannerNode {
         ROS_WARN("%s: plan (%s) failed: %s (%s); publishing the global plan segment as fallback", kNodeName,
                  snap.why.c_str(), toString(plan.status), plan.message.c_str());
       } else {
-        ROS_INFO("%s: plan (%s) %s in %.0f ms, %d iterations, diag F = [%.3g %.3g %.3g %.3g], world force <= "
-                 "[%.4f %.4f %.4f] N (%s)", kNodeName, snap.why.c_str(), toString(plan.status), 1e3 * compute_s,
+        ROS_INFO("%s: plan (%s, from the %s) %s in %.0f ms, %d iterations, diag F = [%.3g %.3g %.3g %.3g], world "
+                 "force <= [%.4f %.4f %.4f] N (%s)", kNodeName, snap.why.c_str(), snap.from_plan ? "plan" : "estimate",
+                 toString(plan.status), 1e3 * compute_s,
                  plan.iterations, plan.fisher_diag(0), plan.fisher_diag(1), plan.fisher_diag(2), plan.fisher_diag(3),
                  plan.force_max_world(0), plan.force_max_world(1), plan.force_max_world(2),
                  snap.force_max_world ? "tube status" : "no tube status: robot default");
@@ -310,7 +320,6 @@ class LocalPlannerNode {
       return "stale state";
     }
     s->global = global_;
-    s->x0 = state_;
     s->stamp = state_stamp_;
     s->motion_tracked_s = std::max(0.0, (state_stamp_ - first_estimate_stamp_).toSec());
     s->theta = theta_;
@@ -318,9 +327,14 @@ class LocalPlannerNode {
     s->world = world_;
     s->tube_extent_world = tube_extent_world_;
     s->force_max_world.reset();
-    if (have_tube_ && (ros::Time::now() - tube_stamp_).toSec() <= tube_status_timeout_s_) {
-      s->force_max_world = tube_force_max_world_;
-    }
+    const bool tube_fresh = have_tube_ && (ros::Time::now() - tube_stamp_).toSec() <= tube_status_timeout_s_;
+    if (tube_fresh) s->force_max_world = tube_force_max_world_;
+    // From the plan the tube MPC tracks (the last one published) when the robot is inside its tube.
+    const mission::StartState start =
+        mission::replanStart(replan_start_, state_, current_plan_.empty() ? nullptr : &current_plan_,
+                             state_stamp_.toSec(), tube_fresh ? &tube_extent_world_ : nullptr);
+    s->x0 = start.x0;
+    s->from_plan = start.from_plan;
     return "";
   }
 
@@ -333,6 +347,10 @@ class LocalPlannerNode {
         ok ? local_planner_node::planRows(plan)
            : mission::fallbackSegment(global.trajectory, req.x0.segment<3>(model::kPos), stamp_s,
                                       settings_.horizon_steps, settings_.dt_s);
+    {
+      std::lock_guard<std::mutex> lk(mu_);
+      current_plan_ = rows;  // the next replan may start from it (takeSnapshot)
+    }
     rattle::Trajectory out = msgs::toMsg(rows, stamp_s, req.world.frame_id, ok ? "local" : "fallback", ++plan_id_);
     plan_pub_.publish(out);
     checkpoint_nh_.setParam("checkpoint/plan_id", static_cast<int>(plan_id_));
@@ -347,7 +365,8 @@ class LocalPlannerNode {
   LocalPlannerSettings settings_;
   model::MeasurementModel measurement_;
   double tube_status_timeout_s_{1.0};
-  std::atomic<double> replan_period_s_{12.0};
+  std::atomic<double> replan_period_s_{3.0};
+  mission::ReplanStart replan_start_{mission::ReplanStart::kPlan};  ///< not live-tunable
   double max_state_age_s_{1.0};
   std::string world_frame_;
   ros::Publisher plan_pub_, info_pub_, marker_pub_;
@@ -384,6 +403,7 @@ class LocalPlannerNode {
   ros::Time tube_stamp_;
   bool have_tube_{false};
   std::shared_ptr<const GlobalPlan> global_;
+  model::Trajectory current_plan_;  ///< the last plan published (rows with absolute times)
 
   std::thread worker_;  // last: started in the constructor body, joined by stop()
 };

@@ -6,10 +6,12 @@ namespace local_planner_node {
 using local_planner::CovarWeightSettings;
 using local_planner::LocalPlannerSettings;
 
-NodeSettings NodeSettings::fromConfig(const model::ConfigNode& root) {
+NodeSettings NodeSettings::fromConfig(const model::ConfigNode& root, double horizon_s) {
   const model::ConfigNode n = root["node"];
   NodeSettings s;
-  s.replan_period_s = n.getPositive("replan_period");
+  const mission::ReplanSettings replan = mission::ReplanSettings::fromConfig(root, horizon_s);
+  s.replan_period_s = replan.period_s;
+  s.replan_start = replan.start;
   s.max_state_age_s = n.getPositive("max_state_age");
   s.tube_status_timeout_s = n.getPositive("tube_status_timeout");
   return s;
@@ -45,7 +47,7 @@ Tuning::Tuning(const std::string& file, const model::Scenario& scenario, const s
   root_ = root.raw();
   current_.planner = LocalPlannerSettings::fromConfig(root, scenario.robot);
   current_.planner.applyScenario(scenario);
-  current_.node = NodeSettings::fromConfig(root);
+  current_.node = NodeSettings::fromConfig(root, current_.planner.horizon_steps * current_.planner.dt_s);
 }
 
 namespace {
@@ -127,7 +129,7 @@ bool Tuning::apply(const rattle::LocalPlannerConfig& c, TunedSettings* out, std:
   try {
     const model::ConfigNode root(y, "live tuning of " + file_);
     t.planner = LocalPlannerSettings::fromConfig(root, scenario_.robot);
-    t.node = NodeSettings::fromConfig(root);
+    t.node = NodeSettings::fromConfig(root, t.planner.horizon_steps * t.planner.dt_s);
   } catch (const std::exception& e) {
     *why = e.what();
     return false;

@@ -8,18 +8,22 @@
 #include <yaml-cpp/yaml.h>
 
 #include "rattle/local_planner/settings.h"
+#include "rattle/mission/replan.h"
 #include "rattle/model/config.h"
 
 namespace rattle {
 namespace local_planner_node {
 
-/// Timing of the node (ROS side): the `node` block of config/local_planner.yaml.
+/// Timing of the node (ROS side): the `node` block of config/local_planner.yaml; its replanning
+/// (period and start rule) is read by mission::ReplanSettings, as the in-process runner reads it.
 struct NodeSettings {
-  double replan_period_s{12.0};       ///< s of ROS time between periodic replans (T_l)
+  double replan_period_s{3.0};        ///< s of ROS time between periodic replans (0 < period <= N dt)
+  mission::ReplanStart replan_start{mission::ReplanStart::kPlan};
   double max_state_age_s{1.0};        ///< s; older odometry is stale and the plan is skipped
   double tube_status_timeout_s{1.0};  ///< s; an older tube status no longer limits the plan's force
-  /// Reads root["node"]; throws model::ConfigError naming the file and the field.
-  static NodeSettings fromConfig(const model::ConfigNode& root);
+  /// Reads root["node"]; `horizon_s`: the planner's N dt. Throws model::ConfigError naming the
+  /// file and the field.
+  static NodeSettings fromConfig(const model::ConfigNode& root, double horizon_s);
 };
 
 /// Both settings of the node, as loaded from the file and as tuned since.

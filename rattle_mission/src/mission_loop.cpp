@@ -90,13 +90,13 @@ MissionLoop::MissionLoop(const RunnerOptions& opt, std::function<void(const std:
       gpm_(gp_settings_, sc_.world),
       lp_settings_(localPlannerSettings(config_dir_, opt, sc_)),
       lp_(lp_settings_, est_settings_.measurementModel()),
+      replan_(ReplanSettings::load(config_dir_ + "/local_planner.yaml", lp_settings_.horizon_steps * lp_settings_.dt_s)),
       mpc_settings_(scenarioSettings<tube_mpc::TubeMpcSettings>(config_dir_ + "/tube_mpc.yaml", sc_)),
       mpc_(mpc_settings_, mpc_settings_.worldForceLimitForRobot()),
       attitude_gains_(tube_mpc::attitudeGains(mpc_settings_)),
       obstacles_(sc_),
       world_(sc_.world),
       dt_(1.0 / sim_settings_.sensor_rate_hz),
-      horizon_s_(lp_settings_.horizon_steps * lp_settings_.dt_s),
       duration_s_(opt.duration_s > 0.0 ? opt.duration_s : sc_.duration_s),
       plans_(lp_settings_, est_settings_.measurementModel()),
       trace_(opt.trace_csv) {
@@ -125,7 +125,7 @@ bool MissionLoop::step(long k) {
     next_estimate_s_ += 0.1;
   }
   globalPlannerStep(nav);
-  // Local planner: at each new global plan and every T_l, from the current estimate.
+  // Local planner: at each new global plan and every replan period (replan.h), before the plan runs out.
   if (!global_ref_.empty() && (local_due_ || t_ >= next_local_s_)) localPlannerStep(nav, snap);
   if (plans_.horizonFlown(t_, out_)) plans_.close(t_, snap.covariance, true, &out_);
   const Actuation a = control(nav, snap);
@@ -238,18 +238,20 @@ void MissionLoop::onGlobalEvent(const global_planner::ReplanEvent& ev) {
 
 void MissionLoop::localPlannerStep(const Navigation& nav, const estimator::EstimateSnapshot& snap) {
   local_due_ = false;
-  next_local_s_ = t_ + horizon_s_;
-  local_planner::PlanRequest req;
-  req.t0_s = t_;
-  req.x0 = nav.x;
-  req.theta_hat = snap.theta;
-  req.covariance = snap.covariance;
-  req.reference = &global_ref_;
-  req.motion_tracked_s = t_;  // the estimator tracks the motion from the first sample at t = 0
+  next_local_s_ = t_ + replan_.period_s;
   // The tube's report, as the local planner node receives it: its Z as margin, its executable box.
   const model::TubeReport tube = tubeReport(mpc_);
   const bool tube_usable = tube.problem().empty();
   const Vec3 z_extent = tube_usable ? tube.z_extent_world_m : Vec3::Zero();
+  const StartState start = replanStart(replan_.start, nav.x, selector_.hasLocal() ? &selector_.localPlan() : nullptr,
+                                       t_, tube_usable ? &z_extent : nullptr);
+  local_planner::PlanRequest req;
+  req.t0_s = t_;
+  req.x0 = start.x0;
+  req.theta_hat = snap.theta;
+  req.covariance = snap.covariance;
+  req.reference = &global_ref_;
+  req.motion_tracked_s = t_;  // the estimator tracks the motion from the first sample at t = 0
   out_.max_z_extent_m = std::max(out_.max_z_extent_m, z_extent.norm());
   req.world = robustWorld(world_, z_extent);
   if (tube_usable) req.force_max_world = tube.executable_force_world_N;
@@ -261,7 +263,7 @@ void MissionLoop::localPlannerStep(const Navigation& nav, const estimator::Estim
     for (const auto& xk : plan.x) path.points.push_back(xk.segment<3>(model::kPos));
     out_.geometry.local_plans.push_back(path);
   }
-  plans_.add(t_, plan, snap, world_, &out_);
+  plans_.add(t_, plan, snap, world_, start.from_plan, &out_);
   if (local_planner::hasPlan(plan.status)) {
     selector_.setLocalPlan(fromLocalPlan(plan));
   } else {

@@ -17,6 +17,7 @@
 #include "rattle/local_planner/local_planner.h"
 #include "rattle/local_planner/settings.h"
 #include "rattle/mission/glue.h"
+#include "rattle/mission/replan.h"
 #include "rattle/mission/runner.h"
 #include "rattle/model/scenario.h"
 #include "rattle/sim/obstacle_set.h"
@@ -81,6 +82,7 @@ class MissionLoop {
   global_planner::ReplanManager gpm_;
   local_planner::LocalPlannerSettings lp_settings_;
   local_planner::LocalPlanner lp_;
+  ReplanSettings replan_;  ///< the node's period and start rule (config/local_planner.yaml, node block)
   tube_mpc::TubeMpcSettings mpc_settings_;
   tube_mpc::TubeMpc mpc_;
   tube_mpc::AttitudeControlGains attitude_gains_;
@@ -88,7 +90,6 @@ class MissionLoop {
   sim::ObstacleSet obstacles_;
   model::World world_;  ///< the scenario's world with the obstacles released so far
   double dt_;           ///< s, the sensor period
-  double horizon_s_;    ///< T_l = N dt of the local planner
   double duration_s_;
 
   // The loop's state.

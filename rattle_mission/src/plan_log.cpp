@@ -45,7 +45,7 @@ PlanLog::PlanLog(const local_planner::LocalPlannerSettings& settings, const mode
       measurement_(measurement) {}
 
 void PlanLog::add(double t, const local_planner::LocalPlan& plan, const estimator::EstimateSnapshot& snap,
-                  const model::World& world, RunSummary* out) {
+                  const model::World& world, bool from_plan, RunSummary* out) {
   close(t, snap.covariance, horizonFlown(t, *out), out);
   ++out->local_plans;
   ++out->local_plan_status[local_planner::toString(plan.status)];
@@ -54,6 +54,8 @@ void PlanLog::add(double t, const local_planner::LocalPlan& plan, const estimato
   last_gamma_ = plan.gamma;
   last_gamma_t_ = t;
   out->plans.push_back(planRecord(t, plan, snap, world));
+  out->plans.back().from_plan = from_plan;
+  if (from_plan) ++out->local_plans_from_plan;
   if (!local_planner::hasPlan(plan.status)) return;
   open_ = static_cast<int>(out->plans.size()) - 1;
   torque_ = Correlation();
@@ -62,6 +64,8 @@ void PlanLog::add(double t, const local_planner::LocalPlan& plan, const estimato
   flown_.theta = snap.theta;
   flown_.P = snap.covariance;
   flown_.fm = local_planner::FisherModel::make(measurement_, snap.theta, dt_s_, horizon_steps_, t);
+  flown_.plan_x = plan.x;
+  flown_.plan_u = plan.u;
 }
 
 bool PlanLog::horizonFlown(double t, const RunSummary& out) const {
@@ -71,10 +75,17 @@ bool PlanLog::horizonFlown(double t, const RunSummary& out) const {
 void PlanLog::close(double t, const model::Mat4& P, bool complete, RunSummary* out) {
   if (open_ < 0) return;
   PlanRecord& r = out->plans[static_cast<size_t>(open_)];
+  const model::Mat4 P_inv = flown_.P.inverse();
+  r.flown_steps = static_cast<int>(flown_.u.size());
   if (flown_.u.size() >= 1) {
     const model::Mat4 F = local_planner::planFisher(flown_.x, flown_.u, flown_.theta, dt_s_, flown_.fm);
-    r.flown_variance = arr((flown_.P.inverse() + F).inverse().diagonal());
+    r.flown_variance = arr((P_inv + F).inverse().diagonal());
   }
+  // The plan's prediction over the same steps (planFisher stops at the shorter of its inputs).
+  const std::vector<model::Input> part(flown_.plan_u.begin(),
+                                       flown_.plan_u.begin() + std::min(flown_.u.size(), flown_.plan_u.size()));
+  const model::Mat4 F_part = local_planner::planFisher(flown_.plan_x, part, flown_.theta, dt_s_, flown_.fm);
+  r.predicted_part_variance = arr((P_inv + F_part).inverse().diagonal());
   r.achieved_variance = arr(P.diagonal());
   r.achieved_at_s = t;
   r.complete = complete;

@@ -22,15 +22,17 @@ class PlanLog {
   /// (the flown plan's information is computed with it, as the planner's).
   PlanLog(const local_planner::LocalPlannerSettings& settings, const model::MeasurementModel& measurement);
 
-  /// A plan made at t from `snap` in `world`, with a solution or not: closes the open plan (complete
-  /// when flown to its horizon's end), appends the new record to out->plans and, when the plan has
-  /// a solution, opens it.
+  /// A plan made at t from `snap` in `world`, with a solution or not (`from_plan`: started at the
+  /// previous plan's state): closes the open plan (complete when flown to its horizon's end, else
+  /// with the part flown), appends the new record to out->plans and, when the plan has a solution,
+  /// opens it.
   void add(double t, const local_planner::LocalPlan& plan, const estimator::EstimateSnapshot& snap,
-           const model::World& world, RunSummary* out);
+           const model::World& world, bool from_plan, RunSummary* out);
   bool isOpen() const { return open_ >= 0; }
   /// The open plan has been flown to the end of its horizon at t.
   bool horizonFlown(double t, const RunSummary& out) const;
-  /// Ends the open plan at t with the estimator's covariance P then (no-op without an open plan).
+  /// Ends the open plan at t with the estimator's covariance P then (no-op without an open plan):
+  /// its prediction over the part flown, that part's information as flown, the variance achieved.
   void close(double t, const model::Mat4& P, bool complete, RunSummary* out);
 
   /// One sensor period of dt at t with the open plan: the true state at the plan's nodes and the
@@ -48,8 +50,10 @@ class PlanLog {
     model::Theta theta{model::Theta::Zero()};
     model::Mat4 P{model::Mat4::Identity()};
     local_planner::FisherModel fm;
-    std::vector<model::State> x;
-    std::vector<model::Input> u;
+    std::vector<model::State> x;  ///< the true states at the plan's nodes so far
+    std::vector<model::Input> u;  ///< the applied wrench averaged over each step flown
+    std::vector<model::State> plan_x;  ///< the plan's states and inputs (its prediction)
+    std::vector<model::Input> plan_u;
     model::Input u_sum{model::Input::Zero()};
     double u_time{0.0};
   };

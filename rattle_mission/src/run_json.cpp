@@ -65,6 +65,7 @@ std::string toJson(const RunSummary& s, int indent) {
   field("left_bounds", s.left_bounds ? "true" : "false");
   field("global_plans", std::to_string(s.global_plans));
   field("local_plans", std::to_string(s.local_plans));
+  field("local_plans_from_plan", std::to_string(s.local_plans_from_plan));
   {
     std::string m = "{";
     bool first = true;
@@ -118,7 +119,9 @@ std::string toJson(const RunSummary& s, int indent) {
              ", \"prior_variance\": " + vec(p.prior_variance) +
              ", \"predicted_variance\": " + vec(p.predicted_variance) +
              ", \"achieved_variance\": " + vec(p.achieved_variance) + ", \"flown_variance\": " + vec(p.flown_variance) + ", \"achieved_at_s\": " + num(p.achieved_at_s) +
-             ", \"complete\": " + (p.complete ? "true" : "false") + ", \"iterations\": " + std::to_string(p.iterations) +
+             ", \"complete\": " + (p.complete ? "true" : "false") + ", \"flown_steps\": " + std::to_string(p.flown_steps) +
+             ", \"predicted_part_variance\": " + vec(p.predicted_part_variance) +
+             ", \"from_plan\": " + (p.from_plan ? "true" : "false") + ", \"iterations\": " + std::to_string(p.iterations) +
              ", \"solve_time_s\": " + num(p.solve_time_s) + ", \"torque_correlation\": " + num(p.torque_correlation) +
              ", \"force_limit_ratio\": " + num(p.force_limit_ratio) +
              ", \"plan_min_clearance_m\": " + num(p.plan_min_clearance_m) +

@@ -5,8 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <fstream>
-#include <functional>
 #include <vector>
 
 #include "rattle/estimator/settings.h"
@@ -175,23 +175,41 @@ StepChange largestChange(const std::vector<ControlSample>& s, size_t from, size_
   return c;
 }
 
-/// Flies the current plan from t to the replan time, switches to the plan made there from
-/// `start` and flies one more second; returns the change at the switch and the largest change of
-/// one step along the first plan.
-void flySwitch(Flight* f, double t_switch, const std::function<model::State(Flight*)>& start, StepChange* at_switch,
-               StepChange* along, bool* solved) {
+/// What one flight with a switch shows.
+struct Switch {
+  bool solved{false};     ///< both plans solved
+  bool from_plan{false};  ///< the second plan started at the first plan's state (replanStart)
+  StepChange at_switch;   ///< the change from the last step on the first plan to the first on the second
+  StepChange along;       ///< the largest change of one step along the first plan
+};
+
+/// Plans at 0 and flies that plan to the replan period; there the start rule `plan` picks the
+/// second plan's start from the robot's state seen `offset` away; one more second on that plan.
+Switch flySwitch(const Vec3& offset) {
+  Flight f;
+  Switch out;
+  model::Trajectory plan;
+  if (!f.plan(0.0, f.estimated(0.0), &plan)) return out;
+  f.setPlan(plan);
+  const double t_switch = f.replan().period_s;
   std::vector<ControlSample> s;
   double t = 0.0;
-  for (; t < t_switch - 1e-9; t += f->dt()) s.push_back(f->step(t));
-  model::Trajectory next;
-  *solved = f->plan(t_switch, start(f), &next);
-  if (!*solved) return;
-  f->setPlan(next);
+  for (; t < t_switch - 1e-9; t += f.dt()) s.push_back(f.step(t));
+  const Vec3 z = f.zExtent();
+  const mission::StartState start = mission::replanStart(mission::ReplanStart::kPlan, f.estimated(t_switch, offset),
+                                                         &f.currentPlan(), t_switch, &z);
+  out.from_plan = start.from_plan;
+  if (!f.plan(t_switch, start.x0, &plan)) return out;
+  out.solved = true;
+  f.setPlan(plan);
   const size_t i_switch = s.size();
-  for (; t < t_switch + 1.0; t += f->dt()) s.push_back(f->step(t));
-  *along = largestChange(s, 1, i_switch);
-  at_switch->r_ref_m = (s[i_switch].r_ref - s[i_switch - 1].r_ref).norm();
-  at_switch->force_N = (s[i_switch].force - s[i_switch - 1].force).norm();
+  for (; t < t_switch + 1.0; t += f.dt()) s.push_back(f.step(t));
+  out.along = largestChange(s, 1, i_switch);
+  out.at_switch.r_ref_m = (s[i_switch].r_ref - s[i_switch - 1].r_ref).norm();
+  out.at_switch.force_N = (s[i_switch].force - s[i_switch - 1].force).norm();
+  std::printf("switch %.0f mm off: reference %.2e m, force %.2e N; one step along the plan: %.2e m, %.2e N\n",
+              1e3 * offset.norm(), out.at_switch.r_ref_m, out.at_switch.force_N, out.along.r_ref_m, out.along.force_N);
+  return out;
 }
 
 /// Continuous: the switch changes the reference and the force by at most what one step changes
@@ -259,44 +277,15 @@ TEST(ReplanStart, PlanStateInsideTheTubeElseTheEstimate) {
 // plan started 5 cm off the current one (outside the tube: the start rule takes the estimate)
 // makes a jump that the same check sees.
 TEST(ReplanSwitch, TubeMpcSwitchesWithoutAJump) {
-  Flight f;
-  model::Trajectory first;
-  ASSERT_TRUE(f.plan(0.0, f.estimated(0.0), &first));
-  f.setPlan(first);
-  const double t_switch = f.replan().period_s;
-  StepChange at_switch, along;
-  bool solved = false, from_plan = false;
-  flySwitch(&f, t_switch,
-            [&](Flight* fl) {
-              const Vec3 z = fl->zExtent();
-              const mission::StartState s = mission::replanStart(mission::ReplanStart::kPlan, fl->estimated(t_switch),
-                                                                 &fl->currentPlan(), t_switch, &z);
-              from_plan = s.from_plan;
-              return s.x0;
-            },
-            &at_switch, &along, &solved);
-  ASSERT_TRUE(solved);
-  EXPECT_TRUE(from_plan) << "the robot left the tube around its first plan";
-  EXPECT_GT(along.r_ref_m, 0.0);
-  EXPECT_TRUE(continuous(at_switch, along)) << "reference jump " << at_switch.r_ref_m << " m (one step: " << along.r_ref_m
-                                            << " m), force jump " << at_switch.force_N << " N (one step: "
-                                            << along.force_N << " N)";
+  const Switch on = flySwitch(Vec3::Zero());
+  ASSERT_TRUE(on.solved);
+  EXPECT_TRUE(on.from_plan) << "the robot left the tube around its first plan";
+  EXPECT_GT(on.along.r_ref_m, 0.0);
+  EXPECT_TRUE(continuous(on.at_switch, on.along));
 
-  Flight g;
-  ASSERT_TRUE(g.plan(0.0, g.estimated(0.0), &first));
-  g.setPlan(first);
-  const Vec3 off(0.0, 0.0, 0.05);
-  flySwitch(&g, t_switch,
-            [&](Flight* fl) {
-              const Vec3 z = fl->zExtent();
-              const mission::StartState s = mission::replanStart(
-                  mission::ReplanStart::kPlan, fl->estimated(t_switch, off), &fl->currentPlan(), t_switch, &z);
-              from_plan = s.from_plan;
-              return s.x0;
-            },
-            &at_switch, &along, &solved);
-  ASSERT_TRUE(solved);
-  EXPECT_FALSE(from_plan);
-  EXPECT_GT(at_switch.r_ref_m, 0.04);
-  EXPECT_FALSE(continuous(at_switch, along)) << "a 5 cm jump passed the check";
+  const Switch off = flySwitch(Vec3(0.0, 0.0, 0.05));
+  ASSERT_TRUE(off.solved);
+  EXPECT_FALSE(off.from_plan);
+  EXPECT_GT(off.at_switch.r_ref_m, 0.04);
+  EXPECT_FALSE(continuous(off.at_switch, off.along)) << "a 5 cm jump passed the check";
 }

@@ -92,6 +92,15 @@ struct PlanRecord {
   std::array<double, 4> flown_variance{};
   double achieved_at_s{0.0};
   bool complete{false};  ///< flown over its whole horizon (not replaced early, mission not ended)
+  /// Plans overlap (node.replan_period < N dt): most are replaced before their horizon ends. Such a
+  /// plan is closed at its replacement with the part flown, its first flown_steps steps:
+  /// predicted_part_variance is the plan's own prediction over that part, diag((P^-1 + F_part)^-1)
+  /// with the planner's information model on the planned states and inputs of those steps, to be
+  /// compared with flown_variance and achieved_variance (over the same part). For a complete plan
+  /// the part is the whole horizon.
+  int flown_steps{0};
+  std::array<double, 4> predicted_part_variance{};
+  bool from_plan{false};  ///< started at the previous plan's state (node.replan_start: plan), not the estimate
   int iterations{0};
   double solve_time_s{0.0};
   double torque_correlation{0.0};  ///< Pearson correlation of applied and planned torque over the plan (all axes)
@@ -118,6 +127,7 @@ struct RunSummary {
   bool left_bounds{false};
   int global_plans{0};
   int local_plans{0};
+  int local_plans_from_plan{0};  ///< local plans started at the current plan's state (replan.h)
   std::map<std::string, int> local_plan_status;
   double fuel_Ns{0.0};             ///< integral of |F_applied| dt
   double torque_impulse_Nms{0.0};  ///< integral of |tau_applied| dt
