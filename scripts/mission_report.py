@@ -44,9 +44,10 @@ def ratios(runs, weighted_only=True, num="achieved_variance", den="predicted_var
         for p in r.get("plans", []):
             d = den
             if not p.get("complete"):
-                if den != "predicted_variance" or not p.get("flown_steps") or "predicted_part_variance" not in p:
+                if not p.get("flown_steps") or "predicted_part_variance" not in p:
                     continue
-                d = "predicted_part_variance"
+                if den == "predicted_variance":
+                    d = "predicted_part_variance"
             if num not in p or d not in p:
                 continue
             for i in range(4):

@@ -134,8 +134,9 @@ TEST(MissionRunner, ScenarioWeightingReachesTheLocalPlanner) {
 }
 
 // One measurement model, checked across components: the variance the local planner predicts for
-// the end of each plan, diag((P^-1 + F)^-1), against the estimator's variance there, median over
-// the plans flown over their whole horizon with the weights on (fixed Gamma: every plan), seeds 1-3.
+// the end of each plan, diag((P^-1 + F)^-1), against the estimator's variance there (for a plan
+// replaced early: over the part flown), median over the plans with the weights on (fixed Gamma:
+// every plan), seeds 1-3.
 TEST(MissionRunner, PredictedVarianceIsWhatTheEstimatorAchieves) {
   std::vector<double> ratio[4], model_ratio[4];
   for (unsigned int seed = 1; seed <= 3; ++seed) {
@@ -143,9 +144,12 @@ TEST(MissionRunner, PredictedVarianceIsWhatTheEstimatorAchieves) {
     o.weighting = model::InformationWeighting::Mode::kFixed;
     const mission::RunSummary s = mission::runMission(o);
     for (const auto& p : s.plans) {
-      if (!p.complete) continue;
+      // A plan replaced before its horizon ended (overlapping replans) is compared over the part
+      // flown: its own prediction over those steps.
+      if (p.flown_steps < 1) continue;
+      const std::array<double, 4>& predicted = p.complete ? p.predicted_variance : p.predicted_part_variance;
       for (int i = 0; i < 4; ++i) {
-        ratio[i].push_back(p.achieved_variance[i] / p.predicted_variance[i]);
+        ratio[i].push_back(p.achieved_variance[i] / predicted[i]);
         ASSERT_GT(p.flown_variance[i], 0.0) << "plan at t " << p.t_s;
         model_ratio[i].push_back(p.achieved_variance[i] / p.flown_variance[i]);
       }
