@@ -161,8 +161,8 @@ class Flight {
   double mass_var_{0.09};
 };
 
-/// What one control step changes along one plan (after its first step): the largest change of
-/// the reference position and of the applied force between consecutive steps.
+/// What one control step changes along one plan: the largest change of the reference position and
+/// of the applied force between consecutive steps of s[from..to).
 struct StepChange {
   double r_ref_m{0.0}, force_N{0.0};
 };
@@ -180,7 +180,7 @@ struct Switch {
   bool solved{false};     ///< both plans solved
   bool from_plan{false};  ///< the second plan started at the first plan's state (replanStart)
   StepChange at_switch;   ///< the change from the last step on the first plan to the first on the second
-  StepChange along;       ///< the largest change of one step along the first plan
+  StepChange along;       ///< the largest change of one step along either plan (not across the switch)
 };
 
 /// Plans at 0 and flies that plan to the replan period; there the start rule `plan` picks the
@@ -204,10 +204,11 @@ Switch flySwitch(const Vec3& offset) {
   f.setPlan(plan);
   const size_t i_switch = s.size();
   for (; t < t_switch + 1.0; t += f.dt()) s.push_back(f.step(t));
-  out.along = largestChange(s, 1, i_switch);
+  const StepChange before = largestChange(s, 1, i_switch), after = largestChange(s, i_switch, s.size());
+  out.along = {std::max(before.r_ref_m, after.r_ref_m), std::max(before.force_N, after.force_N)};
   out.at_switch.r_ref_m = (s[i_switch].r_ref - s[i_switch - 1].r_ref).norm();
   out.at_switch.force_N = (s[i_switch].force - s[i_switch - 1].force).norm();
-  std::printf("switch %.0f mm off: reference %.2e m, force %.2e N; one step along the plan: %.2e m, %.2e N\n",
+  std::printf("switch %.0f mm off: reference %.2e m, force %.2e N; one step along the plans: %.2e m, %.2e N\n",
               1e3 * offset.norm(), out.at_switch.r_ref_m, out.at_switch.force_N, out.along.r_ref_m, out.along.force_N);
   return out;
 }
