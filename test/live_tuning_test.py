@@ -62,11 +62,14 @@ class LiveTuningTest(unittest.TestCase):
         c = client.update_configuration({"weighting_mode": 0, "gamma0_m": 7.0})
         self.assertEqual(c["weighting_mode"], 0)
         self.assertAlmostEqual(c["gamma0_m"], 7.0)
-        n = len(self.infos)
+        # A periodic replan (every 3 s) may be in flight with the old settings: the plan checked is
+        # the first one that starts after the change.
+        tuned = rospy.Time.now()
         self.plan_pub.publish(global_plan())  # a new global plan: the next local plan
-        self.assertTrue(wait_for(self.lock, lambda: len(self.infos) > n, 40.0, 0.05), "no plan after tuning")
+        later = lambda: [m for m in self.infos if m.header.stamp > tuned]  # noqa: E731
+        self.assertTrue(wait_for(self.lock, lambda: len(later()) > 0, 40.0, 0.05), "no plan after tuning")
         with self.lock:
-            after = self.infos[-1]
+            after = later()[0]
         self.assertEqual(list(after.gamma), [0.0, 0.0, 0.0, 0.0], after.gamma)
 
     def _on_diag(self, m):
