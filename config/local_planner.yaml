@@ -47,9 +47,9 @@ solver:
   warm_start: true
   print_level: 0
 node:                         # replanning (the ROS node and the in-process runner) and the node's inputs
-  replan_period: 3.0          # s between periodic replans (and at each new global plan), 0 < period <= N dt:
-                              # N dt / 4, so each plan is replaced after a quarter of its horizon and the next
-                              # solve is warm-started from it shifted; live-tunable on the node
+  replan_period: 12.0         # s between periodic replans (and at each new global plan), 0 < period <= N dt;
+                              # live-tunable on the node. N dt (T_l) here; 3.0 (N dt / 4) overlaps the replans
+                              # (each warm-started from the previous plan shifted), measured in the README
   replan_start: plan          # plan: from the current plan's state at t0 when the robot is within the tube's
                               # position extents of it, else from the estimate | measured: from the estimate
   max_state_age: 1.0          # s; older odometry is stale and the plan is skipped

@@ -42,7 +42,7 @@ class LiveTuningTest(unittest.TestCase):
         c = client.get_configuration(timeout=10.0)
         self.assertAlmostEqual(c["alpha"], 2.2)              # config/local_planner.yaml
         self.assertAlmostEqual(c["gamma0_m"], 50.0)
-        self.assertAlmostEqual(c["replan_period"], 3.0)      # its node block (N dt / 4)
+        self.assertAlmostEqual(c["replan_period"], 12.0)     # its node block
         self.assertEqual(c["weighting_mode"], 1)             # the scenario's: covariance
 
         c = client.update_configuration({"alpha": -1.0})
@@ -62,7 +62,7 @@ class LiveTuningTest(unittest.TestCase):
         c = client.update_configuration({"weighting_mode": 0, "gamma0_m": 7.0})
         self.assertEqual(c["weighting_mode"], 0)
         self.assertAlmostEqual(c["gamma0_m"], 7.0)
-        # A periodic replan (every 3 s) may be in flight with the old settings: the plan checked is
+        # A periodic replan may be in flight with the old settings: the plan checked is
         # the first one that starts after the change.
         tuned = rospy.Time.now()
         self.plan_pub.publish(global_plan())  # a new global plan: the next local plan

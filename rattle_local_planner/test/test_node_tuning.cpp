@@ -26,7 +26,7 @@ TEST(LocalPlannerTuning, StartsFromTheFileAndTheScenario) {
   EXPECT_DOUBLE_EQ(c.variance_floor_m, 0.03);
   EXPECT_DOUBLE_EQ(c.weight_position_x, 10.0);
   EXPECT_DOUBLE_EQ(c.weight_torque_z, 1.0);
-  EXPECT_DOUBLE_EQ(c.replan_period, 3.0);  // N dt / 4: overlapping replans
+  EXPECT_DOUBLE_EQ(c.replan_period, 12.0);  // the file's value
   EXPECT_EQ(c.weighting_mode, rattle::LocalPlanner_covariance);  // iss_two_walls: covariance
   EXPECT_DOUBLE_EQ(t.current().node.max_state_age_s, 1.0);
   EXPECT_DOUBLE_EQ(t.current().node.tube_status_timeout_s, 1.0);
