@@ -72,8 +72,7 @@ class Flight {
         mpc_settings_(mpcSettings(sc_)),
         mpc_(mpc_settings_, mpc_settings_.worldForceLimitForRobot()),
         global_(mission::fromGlobalPlan(shortGlobalPlan(sc_), 0.0, sc_.start.world_q_body)),
-        ref_(mission::toReference(global_)),
-        replan_(mission::ReplanSettings::load(kPlannerFile, lp_settings_.horizon_steps * lp_settings_.dt_s)) {
+        ref_(mission::toReference(global_)) {
     world_ = sc_.world;
     world_.robot_radius = sc_.robot.collision_radius;
     // Mid-mission: the mass known to 5 % (0.3 kg), the tube certified for it.
@@ -82,7 +81,7 @@ class Flight {
     x_ << sc_.start.position_world, Vec3::Zero();
   }
 
-  const mission::ReplanSettings& replan() const { return replan_; }
+  double horizon() const { return lp_settings_.horizon_steps * lp_settings_.dt_s; }
   double dt() const { return mpc_settings_.dt_s; }
   model::Vec3 zExtent() const { return mission::tubeReport(mpc_).z_extent_world_m; }
 
@@ -154,7 +153,6 @@ class Flight {
   tube_mpc::TubeMpc mpc_;
   model::Trajectory global_;
   local_planner::ReferenceTrajectory ref_;
-  mission::ReplanSettings replan_;
   model::Trajectory plan_;
   model::TransState x_{model::TransState::Zero()};
   double mass_hat_{0.0};
@@ -183,7 +181,7 @@ struct Switch {
   StepChange along;       ///< the largest change of one step along either plan (not across the switch)
 };
 
-/// Plans at 0 and flies that plan to the replan period; there the start rule `plan` picks the
+/// Plans at 0 and flies that plan to N dt / 4; there the start rule `plan` picks the
 /// second plan's start from the robot's state seen `offset` away; one more second on that plan.
 Switch flySwitch(const Vec3& offset) {
   Flight f;
@@ -191,7 +189,10 @@ Switch flySwitch(const Vec3& offset) {
   model::Trajectory plan;
   if (!f.plan(0.0, f.estimated(0.0), &plan)) return out;
   f.setPlan(plan);
-  const double t_switch = f.replan().period_s;
+  // An overlapping replan (node.replan_period: N dt / 4): the first plan still has three quarters
+  // of its horizon to run. (At the default N dt the first plan has run out at the switch: its inputs
+  // end and the next plan's excitation starts, which is no continuity to test.)
+  const double t_switch = 0.25 * f.horizon();
   std::vector<ControlSample> s;
   double t = 0.0;
   for (; t < t_switch - 1e-9; t += f.dt()) s.push_back(f.step(t));
