@@ -27,7 +27,14 @@ if [ ! -e "$ws/src/rattle" ]; then ln -s "$root" "$ws/src/rattle"; fi
 # shellcheck disable=SC1091
 source /usr/share/catkin/setup.bash 2>/dev/null || true
 
-san="-fsanitize=address,undefined -fno-sanitize=vptr -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
+# EIGEN_MALLOC_ALREADY_ALIGNED=1: Eigen allocates with plain malloc, as it does in every library of
+# the system built without AddressSanitizer (glibc's malloc is 16-byte aligned on x86-64 and
+# aarch64); under -fsanitize=address Eigen would switch to its own aligned allocator. Measured
+# without it: liborocos-kdl (loaded with tf2) exports its own, uninstrumented instantiation of
+# VectorXd's assignment, the dynamic linker bound the local planner's calls to it, and the vectors
+# it allocated with malloc were freed by our instrumented code with Eigen's handmade aligned free:
+# 17 heap-buffer-overflow reports (the local planner node and its gtest), all at that free.
+san="-fsanitize=address,undefined -fno-sanitize=vptr -fno-sanitize-recover=undefined -fno-omit-frame-pointer -DEIGEN_MALLOC_ALREADY_ALIGNED=1"
 launcher=()
 if command -v ccache > /dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache); fi
 cmake_args=(-DCMAKE_BUILD_TYPE=Sanitize -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCATKIN_ENABLE_TESTING=ON
@@ -61,7 +68,7 @@ rm -rf "$results" "$reports"
 mkdir -p "$results" "$reports"
 export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0:strict_string_checks=1:log_path=$reports/asan"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:log_path=$reports/ubsan"
-export LSAN_OPTIONS="log_path=$reports/lsan"
+export LSAN_OPTIONS="log_path=$reports/lsan:suppressions=$root/scripts/sanitize/lsan.supp"
 export RATTLE_SOURCE_DIR="$root"
 tstart=$(date +%s)
 if [ "$what" = gtest ]; then

@@ -255,7 +255,13 @@ bool StageKkt::factor() {
       for (int i = 0; i < nv; ++i) {
         if (!(L(i, i) > 1e-150) || !std::isfinite(L(i, i))) return false;
       }
-      s.K = -s.Rllt.solve(s.St);
+      // Stage 0 has no free z (x_0 is fixed): an empty K, not a solve with zero columns (Eigen's
+      // triangular solve then binds a reference to the empty matrix's null data; UBSan, make sanitize).
+      if (nz > 0) {
+        s.K = -s.Rllt.solve(s.St);
+      } else {
+        s.K.resize(nv, 0);
+      }
       s.P = Qt;
       s.P.noalias() += s.St.transpose() * s.K;
     } else {
