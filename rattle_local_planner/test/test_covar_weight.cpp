@@ -69,7 +69,8 @@ TEST(Settings, LoadsTheShippedFileWithFlightDefaults) {
   EXPECT_EQ(s.weighting.gamma0, (Theta() << 50, 20, 20, 20).finished());
   EXPECT_EQ(s.fisher_variant, FisherVariant::kPriorAware);
   EXPECT_TRUE(s.exact_hessian);
-  EXPECT_EQ(s.solver, SolverMethod::kIpopt);  // Ipopt, the reference, stays the default for now
+  EXPECT_EQ(s.solver, SolverMethod::kStructured);  // Ipopt (the reference) is selectable
+  EXPECT_EQ(s.barrier, BarrierStrategy::kMonotone);
 }
 
 TEST(Settings, UnknownSolverMethodNamesFileAndField) {
