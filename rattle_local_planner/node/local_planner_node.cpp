@@ -4,8 +4,8 @@
 // rattle::local_planner::LocalPlanner.
 //
 // Replanning (mission::ReplanSettings, the `node` block; the in-process runner reads the same):
-// every node.replan_period (N dt / 4 by default: the plans overlap, each solve is warm-started from
-// the previous solution shifted to its t0) and at each new global plan; by node.replan_start, a plan
+// every node.replan_period (N dt by default; N dt / 4 overlaps the plans, each solve warm-started
+// from the previous solution shifted to its t0) and at each new global plan; by node.replan_start, a plan
 // starts at the published plan's state at t0 when the robot is inside the tube around it, so the
 // tube MPC's reference continues without a jump.
 //
@@ -365,7 +365,7 @@ class LocalPlannerNode {
   LocalPlannerSettings settings_;
   model::MeasurementModel measurement_;
   double tube_status_timeout_s_{1.0};
-  std::atomic<double> replan_period_s_{3.0};
+  std::atomic<double> replan_period_s_{12.0};  // the file's value from the constructor on
   mission::ReplanStart replan_start_{mission::ReplanStart::kPlan};  ///< not live-tunable
   double max_state_age_s_{1.0};
   std::string world_frame_;
