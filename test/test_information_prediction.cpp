@@ -305,15 +305,23 @@ TEST(InformationPrediction, ExcitingPlansPredictTheEstimatorsVariance) {
 
 // Without information weighting the plans only hold the pose: little information is predicted
 // and the estimator must not gain much more either (the variance stays near the prior on both
-// sides; a consistency check, weaker than the one above).
+// sides; a consistency check, weaker than the one above). Checked with the prediction moved to the
+// true theta, as for the flight profile below: with Gamma 0 nothing is planned to excite the
+// inertias, so how far theta_hat is from the truth when a probe plan is made is left to the
+// solver's choice among near-equal holding plans, and the raw ratio carries (theta / theta_hat)^4.
+// Measured (2 seeds, 6 probe plans, medians for m, Ixx, Iyy, Izz): Ipopt raw 0.70, 1.06, 1.11,
+// 0.56, at the true theta 0.75, 1.47, 1.22, 0.59; the structured solver raw 0.70, 0.44, 0.17, 0.43
+// (seed 1's first probe plan starts from Iyy_hat 0.146, with Ipopt 0.180), at the true theta
+// 0.75, 1.24, 1.08, 0.63.
 TEST(InformationPrediction, HoldingPlansPredictTheEstimatorsVariance) {
   const std::vector<PlanOutcome> all = flySeeds(model::Theta::Zero(), 2);
   ASSERT_GE(all.size(), 7u);
   report(all, true, false, "Gamma 0, first plan at the scenario prior");
-  const model::Theta med = report(all, false, false, "Gamma 0, probe plans");
+  model::Theta corrected;
+  report(all, false, false, "Gamma 0, probe plans", nullptr, &corrected);
   for (int p = 0; p < 4; ++p) {
-    EXPECT_GE(med(p), 0.5) << "parameter " << p;
-    EXPECT_LE(med(p), 2.0) << "parameter " << p;
+    EXPECT_GE(corrected(p), 0.5) << "parameter " << p;
+    EXPECT_LE(corrected(p), 2.0) << "parameter " << p;
   }
 }
 
