@@ -33,7 +33,7 @@ source /usr/share/catkin/setup.bash 2>/dev/null || true
 # without it: liborocos-kdl (loaded with tf2) exports its own, uninstrumented instantiation of
 # VectorXd's assignment, the dynamic linker bound the local planner's calls to it, and the vectors
 # it allocated with malloc were freed by our instrumented code with Eigen's handmade aligned free:
-# 17 heap-buffer-overflow reports (the local planner node and its gtest), all at that free.
+# 17 heap-buffer-overflow reports from the local planner node, all at that free.
 san="-fsanitize=address,undefined -fno-sanitize=vptr -fno-sanitize-recover=undefined -fno-omit-frame-pointer -DEIGEN_MALLOC_ALREADY_ALIGNED=1"
 launcher=()
 if command -v ccache > /dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache); fi
