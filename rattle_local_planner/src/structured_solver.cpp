@@ -694,24 +694,28 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
       break;
     }
     if (delta > 0.0) delta_last = delta;
-    solveFull(rx0, rs0, rE, rI, &dx0, &ds0, &dy0);
-    solveFull(rxmu, rsmu, zero_m, zero_m, &dxmu, &dsmu, &dymu);
-    if (!dx0.allFinite() || !dy0.allFinite() || !dxmu.allFinite() || !dymu.allFinite()) {
+    // Free mode: the affine-scaling step and the centring direction, mu from the probing, the step
+    // their combination. Otherwise mu is known: one solve.
+    const bool probe = adaptive && free_mode;
+    if (probe) {
+      solveFull(rx0, rs0, rE, rI, &dx0, &ds0, &dy0);
+      solveFull(rxmu, rsmu, zero_m, zero_m, &dxmu, &dsmu, &dymu);
+      const double mu_new = probeMu();
+      if (mu_new != mu) filter.clear();
+      mu = mu_new;
+      dx = dx0 + mu * dxmu;
+      ds = ds0 + mu * dsmu;
+      dy = dy0 + mu * dymu;
+    }
+    const double tau = std::max(kTauMin, 1.0 - mu);
+    rx = rx0 + mu * rxmu;
+    rs = rs0 + mu * rsmu;
+    if (!probe) solveFull(rx, rs, rE, rI, &dx, &ds, &dy);
+    if (!dx.allFinite() || !dy.allFinite()) {
       outcome = Outcome::kFailed;
       why = "Newton step not finite";
       break;
     }
-    if (adaptive && free_mode) {
-      const double mu_new = probeMu();
-      if (mu_new != mu) filter.clear();
-      mu = mu_new;
-    }
-    const double tau = std::max(kTauMin, 1.0 - mu);
-    dx = dx0 + mu * dxmu;
-    ds = ds0 + mu * dsmu;
-    dy = dy0 + mu * dymu;
-    rx = rx0 + mu * rxmu;
-    rs = rs0 + mu * rsmu;
     const Eigen::VectorXd gphi_x = grad + mu * bgx;
     const Eigen::VectorXd gphi_s = mu * bgs;
     auto boundDuals = [&](const Eigen::VectorXd& dx_, const Eigen::VectorXd& ds_) {
