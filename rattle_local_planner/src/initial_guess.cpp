@@ -203,6 +203,14 @@ void shiftMultipliers(const PlannerNlp& nlp, const WarmStart& warm, int shift, P
       }
     }
   }
+  // The tail's separating directions repeat the last node's (initialGuess), so do their multipliers.
+  for (int k = std::max(1, N - shift + 1); k <= N; ++k) {
+    for (int j = 0; j < nobs; ++j) {
+      start->zl.segment<3>(nlp.normalIndex(k, j)) = zl.segment<3>(nlp.normalIndex(N, j));
+      start->zu.segment<3>(nlp.normalIndex(k, j)) = zu.segment<3>(nlp.normalIndex(N, j));
+      start->lambda.segment<2>(nlp.obstacleRow(k, j)) = lambda.segment<2>(nlp.obstacleRow(N, j));
+    }
+  }
   start->zl.segment<kNf>(nlp.fisherIndex()) = zl.segment<kNf>(nlp.fisherIndex());
   start->zu.segment<kNf>(nlp.fisherIndex()) = zu.segment<kNf>(nlp.fisherIndex());
   start->lambda.segment<kNf>(nlp.fisherRow()) = lambda.segment<kNf>(nlp.fisherRow());
@@ -231,11 +239,18 @@ PrimalDual initialGuess(const PlannerNlp& nlp, const WarmStart* warm, int shift,
   } else {
     rollOut(nlp, w_shifted, shift, Excitation(), &start.w);
   }
+  // Separating directions: warm, the previous solution's shifted like the blocks (the tail repeats
+  // the last node's); cold, the outward unit normal at the guess's position. A warm start from
+  // fresh unit normals puts every |n|^2 <= 1 row on its bound while the shifted multipliers say it
+  // was inactive (far obstacles keep |n| < 1): measured on the bench's warm chains, the first
+  // steps were then cut to 0.07-0.25 by the fraction to the boundary at those rows' slacks.
   const int N = nlp.problem().N;
   for (int k = 1; k <= N; ++k) {
     const Vec3 pk = start.w.segment<3>(nlp.blockIndex(k) + model::kPos);
     for (int j = 0; j < nlp.numObstacles(); ++j) {
-      start.w.segment<3>(nlp.normalIndex(k, j)) = outwardNormal(obstacles[static_cast<size_t>(j)], pk);
+      start.w.segment<3>(nlp.normalIndex(k, j)) =
+          shift >= 0 ? Vec3(warm->point.w.segment<3>(nlp.normalIndex(std::min(k + shift, N), j)))
+                     : outwardNormal(obstacles[static_cast<size_t>(j)], pk);
     }
   }
   if (shift >= 0) shiftMultipliers(nlp, *warm, shift, &start);

@@ -39,7 +39,13 @@ constexpr double kKappaSoc = 0.99;     // kappa_soc
 constexpr double kDeltaW0 = 1e-4;      // first_hessian_perturbation
 constexpr double kDeltaWMin = 1e-20;   // min_hessian_perturbation
 constexpr double kDeltaWMax = 1e40;    // max_hessian_perturbation
-constexpr double kKappaWMinus = 1.0 / 3.0;
+// perturb_dec_fact: Ipopt's is 1/3. The information term makes most iterations away from the
+// solution need delta_w, and the steps' convergence is then bound by how fast delta_w falls.
+// Measured on the bench's problems (median iterations x factorisations per iteration, with the
+// first trial at the decreased delta, below): 1/3: cold 34 x 1.44, warm 9 x 1.09, overlap
+// 13 x 1.12; 0.2: 24 x 1.66, 8 x 1.18, 13 x 1.17; 0.1: 22 x 1.94, 8 x 1.36, 12 x 1.25;
+// 0.05: 20 x 2.23, 8 x 1.40, 14 x 1.35.
+constexpr double kKappaWMinus = 0.2;
 constexpr double kKappaWPlus = 8.0;
 constexpr double kKappaWPlusBar = 100.0;
 constexpr double kMultInitMax = 1e3;   // constr_mult_init_max
@@ -398,6 +404,7 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
     return std::min(mu_max, std::max(mu_min, sigma * mu_avg));
   };
   double delta_last = 0.0;
+  bool last_needed = false;
   Eigen::VectorXd dx, ds, dy, dzl, dzu, dvl, dvu, sigx(n), sigs(m), diagx(n), diags(m);
   Eigen::VectorXd rx(n), rs(m), rE(m), rI(m), cond_rx(n), ry(m), tmp;
 
@@ -653,8 +660,11 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
       rE(r) = isIneq(r) ? 0.0 : -c(r);
       rI(r) = isIneq(r) ? -(c(r) - it.s(r)) : 0.0;
     }
-    // Inertia correction.
-    double delta = 0.0;
+    // Inertia correction. When the last iteration needed delta_w, the first trial is the decreased
+    // one rather than 0 (which then fails nearly always): measured with Ipopt's 1/3 decrease, cold
+    // solves 36 -> 34 iterations median and 2.38 -> 1.44 factorisations per iteration, warm 8 -> 9
+    // and 1.41 -> 1.09, overlap 13 -> 13 and 1.37 -> 1.12.
+    double delta = last_needed ? std::max(kDeltaWMin, kKappaWMinus * delta_last) : 0.0;
     bool factored = false;
     // delta_w on the states, inputs and Fisher entries only when the separating directions' blocks
     // are positive definite by themselves (their barrier terms; the usual case): a delta there
@@ -694,6 +704,7 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
       break;
     }
     if (delta > 0.0) delta_last = delta;
+    last_needed = delta > 0.0;
     // Free mode: the affine-scaling step and the centring direction, mu from the probing, the step
     // their combination. Otherwise mu is known: one solve.
     const bool probe = adaptive && free_mode;
