@@ -31,7 +31,8 @@ out="$results/$run"
 # results/latest -> this run, replaced atomically (a new link under a temporary name, then rename).
 ln -sfn "$run" "$results/.latest.$$" && mv -Tf "$results/.latest.$$" "$results/latest"
 
-set +u; source "$root/.ws/devel/setup.bash"; set -u
+# RATTLE_DEVEL: another build's devel space (make sanitize sets its own); default make build's.
+set +u; source "${RATTLE_DEVEL:-$root/.ws/devel}/setup.bash"; set -u
 export ROS_HOME="$root/.ws/ros_home"
 export ROS_LOG_DIR="$ROS_HOME/log"
 mkdir -p "$ROS_LOG_DIR"

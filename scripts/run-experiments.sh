@@ -9,7 +9,8 @@ out="${2:-$root/results/experiments}"
 shift 2 2>/dev/null || shift $# 
 scenarios=("$@")
 if [ ${#scenarios[@]} -eq 0 ]; then scenarios=(iss_two_walls iss_astronaut_replan iss_payload); fi
-bin="$root/.ws/devel/lib/rattle/rattle_mission"
+# RATTLE_MISSION_BIN: another build's runner (make sanitize sets its own); default make build's.
+bin="${RATTLE_MISSION_BIN:-$root/.ws/devel/lib/rattle/rattle_mission}"
 if [ ! -x "$bin" ]; then echo "[experiments] $bin not built"; exit 1; fi
 mkdir -p "$out"
 start=$(date +%s)

@@ -60,6 +60,15 @@ if ! make -C "$ws/build" -j"$jobs" "${targets[@]}" > "$ws/build.log" 2>&1; then
   echo "[sanitize] build failed (see $ws/build.log)"; echo "0 passed, 1 failed"; exit 1
 fi
 echo "[sanitize] built in $(( $(date +%s) - bstart )) s"
+# Configure again now that the devel space has its Python modules: catkin's env cache
+# (build/catkin_generated/setup_cached.sh, which `make run_tests` runs every test under) is a
+# snapshot taken at configure time, and the first configure saw no devel/lib/python3: its
+# PYTHONPATH='' hid the generated rattle.msg from every Python test node (measured: 19 rostests
+# failed with "No module named 'rattle'"). catkin_make does this itself in make test.
+if ! cmake -S "$ws/src" -B "$ws/build" "${cmake_args[@]}" -DCATKIN_DEVEL_PREFIX="$ws/devel" \
+     -DCMAKE_INSTALL_PREFIX="$ws/install" -G "Unix Makefiles" >> "$ws/configure.log" 2>&1; then
+  echo "[sanitize] configure failed (see $ws/configure.log)"; echo "0 passed, 1 failed"; exit 1
+fi
 
 # shellcheck disable=SC1091
 set +u; source "$ws/devel/setup.bash"; set -u
@@ -70,6 +79,10 @@ export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0:strict_stri
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:log_path=$reports/ubsan"
 export LSAN_OPTIONS="log_path=$reports/lsan:suppressions=$root/scripts/sanitize/lsan.supp"
 export RATTLE_SOURCE_DIR="$root"
+# The in-process runner the experiments test starts (scripts/run-experiments.sh): this build's.
+export RATTLE_MISSION_BIN="$ws/devel/lib/rattle/rattle_mission"
+# The devel space the demo test's scripts/run-demo.sh sources: this build's.
+export RATTLE_DEVEL="$ws/devel"
 tstart=$(date +%s)
 if [ "$what" = gtest ]; then
   echo "[sanitize] running the gtests"

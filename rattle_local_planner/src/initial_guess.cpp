@@ -240,17 +240,28 @@ PrimalDual initialGuess(const PlannerNlp& nlp, const WarmStart* warm, int shift,
     rollOut(nlp, w_shifted, shift, Excitation(), &start.w);
   }
   // Separating directions: warm, the previous solution's shifted like the blocks (the tail repeats
-  // the last node's); cold, the outward unit normal at the guess's position. A warm start from
-  // fresh unit normals puts every |n|^2 <= 1 row on its bound while the shifted multipliers say it
-  // was inactive (far obstacles keep |n| < 1): measured on the bench's warm chains, the first
-  // steps were then cut to 0.07-0.25 by the fraction to the boundary at those rows' slacks.
-  const int N = nlp.problem().N;
+  // the last node's) wherever it still separates the rolled-out position with the clearance; else
+  // (and cold) the outward unit normal at the guess's position. A warm start from fresh unit
+  // normals everywhere puts every |n|^2 <= 1 row on its bound while the shifted multipliers say it
+  // was inactive (far obstacles keep |n| < 1): measured on the bench's warm chains, the first steps
+  // were then cut to 0.07-0.25 by the fraction to the boundary at those rows' slacks. A shifted
+  // direction that no longer separates is not kept: measured in a mission replanning every 3 s, a
+  // warm start infeasible at one separation row (2e-3) ended without a feasible iterate.
+  const NlpProblem& p = nlp.problem();
+  const int N = p.N;
   for (int k = 1; k <= N; ++k) {
     const Vec3 pk = start.w.segment<3>(nlp.blockIndex(k) + model::kPos);
+    const double rho = p.clearance_per_node.empty() ? p.clearance : p.clearance_per_node[static_cast<size_t>(k)];
     for (int j = 0; j < nlp.numObstacles(); ++j) {
-      start.w.segment<3>(nlp.normalIndex(k, j)) =
-          shift >= 0 ? Vec3(warm->point.w.segment<3>(nlp.normalIndex(std::min(k + shift, N), j)))
-                     : outwardNormal(obstacles[static_cast<size_t>(j)], pk);
+      Vec3 n = outwardNormal(obstacles[static_cast<size_t>(j)], pk);
+      if (shift >= 0) {
+        const Vec3 ns = warm->point.w.segment<3>(nlp.normalIndex(std::min(k + shift, N), j));
+        const auto& ob = p.obstacles[static_cast<size_t>(j)];
+        const double sep = ns.dot(pk - ob.center_world) -
+                           std::sqrt(ns.dot(ob.shape * ns) + p.support_epsilon * p.support_epsilon);
+        if (sep >= rho && ns.squaredNorm() <= 1.0) n = ns;
+      }
+      start.w.segment<3>(nlp.normalIndex(k, j)) = n;
     }
   }
   if (shift >= 0) shiftMultipliers(nlp, *warm, shift, &start);
