@@ -23,15 +23,39 @@ constexpr int kPhiMap[kPhiN] = {kQuat,      kQuat + 1,  kQuat + 2,  kQuat + 3,  
 // (omega, tau): the variables Psi is nonlinear in.
 constexpr int kZMap[6] = {kOmega, kOmega + 1, kOmega + 2, kTorque, kTorque + 1, kTorque + 2};
 
-template <bool kSecond>
-void sensitivityStep(const double* block, const double* inertia, const double* gain, double dt,
-                     Dual<kPsiN, kSecond>* out) {
-  using D = Dual<kPsiN, kSecond>;
-  D z[kNz];
-  D tau[3];
-  for (int i = 0; i < kNz; ++i) z[i] = D::variable(block[psiVar(i)], i);
-  for (int i = 0; i < 3; ++i) tau[i] = D::variable(block[psiVar(kNz + i)], kNz + i);
+// The Jacobian of Psi's S_w and S_phi outputs (kPsiRows rows) with respect to its kPsiN variables
+// (psiVar order) from 12 forward directions instead of kPsiN = 24. Psi is linear in (S_w, S_phi)
+// column by column of S (column c: the sensitivities to I_c, entries 3 r + c), and every column
+// evolves under the same linear map, whose coefficients depend on omega and tau alone
+// (stage_model.h): so an output of column c depends on column c only, through a 6 x 6 map that is
+// the same for every column. Seeded: omega and tau (6 directions) and column 0 of S_w and S_phi (6).
+void sensitivityJacobian(const double* block, const double* inertia, const double* gain, double dt,
+                         double jac[kPsiRows][kPsiN]) {
+  using D = Dual<12, false>;
+  D z[kNz], tau[3], out[kNz];
+  for (int i = 0; i < kNz; ++i) z[i] = D(block[psiVar(i)]);
+  for (int i = 0; i < 3; ++i) z[i] = D::variable(block[psiVar(i)], i);
+  for (int i = 0; i < 3; ++i) tau[i] = D::variable(block[psiVar(kNz + i)], 3 + i);
+  for (int r = 0; r < 3; ++r) {
+    z[3 + 3 * r] = D::variable(block[psiVar(3 + 3 * r)], 6 + r);    // S_w(r, 0)
+    z[12 + 3 * r] = D::variable(block[psiVar(12 + 3 * r)], 9 + r);  // S_phi(r, 0)
+  }
   rk4AttitudeInformation(z, tau, inertia, gain, dt, out);
+  for (int i = 0; i < kPsiRows; ++i) {
+    const int zi = 3 + i;                  // S_w entries 3..11, S_phi entries 12..20
+    const int first = zi < 12 ? 3 : 12;
+    const int r = (zi - first) / 3, c = (zi - first) % 3;
+    double* row = jac[i];
+    for (int j = 0; j < kPsiN; ++j) row[j] = 0.0;
+    const auto& g = out[zi].g;
+    for (int j = 0; j < 3; ++j) row[j] = g(j);            // omega
+    for (int j = 0; j < 3; ++j) row[kNz + j] = g(3 + j);  // tau
+    const auto& g0 = out[first + 3 * r].g;                // the same output in column 0
+    for (int rp = 0; rp < 3; ++rp) {
+      row[3 + 3 * rp + c] = g0(6 + rp);
+      row[12 + 3 * rp + c] = g0(9 + rp);
+    }
+  }
 }
 
 // Structural nonzeros of the Hessian inside one block (lower and upper), built once.
@@ -97,7 +121,7 @@ int PlannerNlp::jacobian(const double* w, int* rows, int* cols, double* values) 
   auto put = [&entries](int r, int c, double v) { entries.put(r, c, v); };
   model::StateJac A = model::StateJac::Zero();
   model::InputJac B = model::InputJac::Zero();
-  Dual<kPsiN, false> out[kNz];
+  double psi_jac[kPsiRows][kPsiN] = {};
   for (int k = 0; k < p_.N; ++k) {
     const int b = blockIndex(k);
     const int bn = blockIndex(k + 1);
@@ -106,7 +130,7 @@ int PlannerNlp::jacobian(const double* w, int* rows, int* cols, double* values) 
       const State x = Eigen::Map<const State>(w + b);
       const model::Input u = Eigen::Map<const model::Input>(w + b + kU);
       model::rk4Step(x, u, p_.theta, p_.dt, Vec3::Zero(), &A, &B, nullptr);
-      sensitivityStep<false>(w + b, inertia_, p_.fisher_model.gain[static_cast<size_t>(k)].data(), p_.dt, out);
+      sensitivityJacobian(w + b, inertia_, p_.fisher_model.gain[static_cast<size_t>(k)].data(), p_.dt, psi_jac);
     }
     for (int i = 0; i < kNx; ++i) {
       put(row + i, bn + i, 1.0);
@@ -115,9 +139,8 @@ int PlannerNlp::jacobian(const double* w, int* rows, int* cols, double* values) 
     }
     for (int i = 0; i < kPsiRows; ++i) {
       const int r = row + kRowAttitudeInfo + i;
-      const auto& g = out[3 + i].g;
       put(r, bn + kS + i, 1.0);
-      for (int j = 0; j < kPsiN; ++j) put(r, b + psiVar(j), -g(j));
+      for (int j = 0; j < kPsiN; ++j) put(r, b + psiVar(j), -psi_jac[i][j]);
     }
     const double a = p_.fisher_model.vel_decay[static_cast<size_t>(k)];
     const double bk = p_.fisher_model.vel_gain[static_cast<size_t>(k)];
