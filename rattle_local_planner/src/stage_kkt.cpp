@@ -271,12 +271,9 @@ bool StageKkt::factor() {
     s.P = 0.5 * (s.P + s.P.transpose()).eval();
     if (!s.P.allFinite()) return false;
   }
-  // The banded part for the border's columns: X = K_band^-1 [G^T; 0].
-  std::vector<Eigen::MatrixXd> rx(st_.size()), ry(st_.size()), xx, xy;
-  for (size_t k = 0; k < st_.size(); ++k) {
-    rx[k] = st_[k].G.transpose();
-    if (static_cast<int>(k) < N_) ry[k] = Eigen::MatrixXd::Zero(rows_per_stage_, kNf);
-  }
+  // The banded part for the border's columns: X = K_band^-1 [G^T; 0] (no stage-row part: ry empty).
+  std::vector<Eigen::MatrixXd> rx(st_.size()), ry, xx, xy;
+  for (size_t k = 0; k < st_.size(); ++k) rx[k] = st_[k].G.transpose();
   bandSolve(rx, ry, &xx, &xy);
   Eigen::MatrixXd M = Eigen::MatrixXd::Zero(kNf, kNf);
   for (size_t k = 0; k < st_.size(); ++k) {
@@ -333,10 +330,12 @@ void StageKkt::bandSolve(const std::vector<Eigen::MatrixXd>& rx, const std::vect
     Eigen::MatrixXd qt = -rx[static_cast<size_t>(k)].topRows(s.nz);
     Eigen::MatrixXd rt = -rx[static_cast<size_t>(k)].bottomRows(s.nv);
     if (k < N_) {
-      b[static_cast<size_t>(k)] = ry[static_cast<size_t>(k)];
-      solveE(s, &b[static_cast<size_t>(k)]);
       Eigen::MatrixXd h = p[static_cast<size_t>(k + 1)];
-      h.noalias() += st_[static_cast<size_t>(k + 1)].P * b[static_cast<size_t>(k)];
+      if (!ry.empty()) {
+        b[static_cast<size_t>(k)] = ry[static_cast<size_t>(k)];
+        solveE(s, &b[static_cast<size_t>(k)]);
+        h.noalias() += st_[static_cast<size_t>(k + 1)].P * b[static_cast<size_t>(k)];
+      }
       qt.noalias() += s.A.transpose() * h;
       rt.noalias() += s.B.transpose() * h;
     }
@@ -361,7 +360,7 @@ void StageKkt::bandSolve(const std::vector<Eigen::MatrixXd>& rx, const std::vect
     out.topRows(s.nz) = dz;
     out.bottomRows(s.nv) = dv;
     if (k < N_) {
-      Eigen::MatrixXd dzn = b[static_cast<size_t>(k)];
+      Eigen::MatrixXd dzn = ry.empty() ? Eigen::MatrixXd::Zero(s.A.rows(), cols) : b[static_cast<size_t>(k)];
       dzn.noalias() += s.A * dz;
       dzn.noalias() += s.B * dv;
       // Multipliers of the stage rows: mu_k = -(P_{k+1} dz_{k+1} + p_{k+1}), dy_k = E_k^-T mu_k.

@@ -89,7 +89,7 @@ class StageKkt {
   static void solveE(const Stage& s, Eigen::MatrixXd* X);
   static void solveEt(const Stage& s, Eigen::MatrixXd* X);
   /// Solves the banded part for `cols` right-hand sides: rx per stage (nz + nv rows), ry per stage
-  /// rows (34 rows, stages k < N); returns dx per stage and, for the stage rows, dy.
+  /// rows (34 rows, stages k < N; empty: all zero); returns dx per stage and, for the stage rows, dy.
   void bandSolve(const std::vector<Eigen::MatrixXd>& rx, const std::vector<Eigen::MatrixXd>& ry,
                  std::vector<Eigen::MatrixXd>* dx, std::vector<Eigen::MatrixXd>* dy) const;
 
