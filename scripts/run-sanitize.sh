@@ -98,10 +98,15 @@ else
   grep -E '^\[ROSTEST\]|^\[Testcase|SUMMARY|^ \* RESULT' "$ws/test.log" | tail -n 200
 fi
 echo "[sanitize] tests ran in $(( $(date +%s) - tstart )) s"
-# One failure per process that reported (the files are named <tool>.<pid>).
+# One failure per process that reported an error (the files are named <tool>.<pid>); a file with
+# only LSan's list of the suppressions it used is not one.
 extra=0
 for f in "$reports"/*; do
   [ -s "$f" ] || continue
+  if ! grep -q -E 'ERROR: (Address|Leak)Sanitizer|runtime error:' "$f"; then
+    echo "sanitizer note $f: $(grep -c -E '^ +[0-9]+ +[0-9]+ ' "$f") suppression(s) used, no error"
+    continue
+  fi
   extra=$((extra + 1))
   echo "SANITIZER REPORT $f: $(grep -m1 -E 'ERROR: (Address|Leak)Sanitizer|runtime error:' "$f")"
   grep -m3 -E '^ +#[0-9]+ 0x[0-9a-f]+ in .*rattle' "$f" | sed 's/^/    /'

@@ -7,6 +7,14 @@
 #include "rattle/model/config.h"
 #include "test_support.h"
 
+#if defined(__SANITIZE_ADDRESS__)
+// make sanitize: OMPL 1.5.2's SST leaks its witnesses (scripts/sanitize/lsan.supp). libompl is built
+// without frame pointers, so with ASan's fast unwinder the allocation stacks of those leaks end
+// inside libompl, short of the SST frame the suppression names; the slow unwinder finds it. Only
+// this test runs SST; ASAN_OPTIONS still overrides this default.
+extern "C" const char* __asan_default_options() { return "fast_unwind_on_malloc=0"; }
+#endif
+
 using namespace rattle;
 using namespace rattle::global_planner;
 using namespace rattle::global_planner::testing;

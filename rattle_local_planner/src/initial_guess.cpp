@@ -203,7 +203,8 @@ void shiftMultipliers(const PlannerNlp& nlp, const WarmStart& warm, int shift, P
       }
     }
   }
-  // The tail's separating directions repeat the last node's (initialGuess), so do their multipliers.
+  // The tail's separating directions repeat the last node's (initialGuess, where the separation at
+  // the tail's position holds; else the outward normal), and so do their multipliers.
   for (int k = std::max(1, N - shift + 1); k <= N; ++k) {
     for (int j = 0; j < nobs; ++j) {
       start->zl.segment<3>(nlp.normalIndex(k, j)) = zl.segment<3>(nlp.normalIndex(N, j));
@@ -255,11 +256,14 @@ PrimalDual initialGuess(const PlannerNlp& nlp, const WarmStart* warm, int shift,
     for (int j = 0; j < nlp.numObstacles(); ++j) {
       Vec3 n = outwardNormal(obstacles[static_cast<size_t>(j)], pk);
       if (shift >= 0) {
-        const Vec3 ns = warm->point.w.segment<3>(nlp.normalIndex(std::min(k + shift, N), j));
+        // Scaled back into the unit ball: a direction on its |n| = 1 bound carries the solver's
+        // tolerance on either side of it.
+        Vec3 ns = warm->point.w.segment<3>(nlp.normalIndex(std::min(k + shift, N), j));
+        ns /= std::max(1.0, ns.norm());
         const auto& ob = p.obstacles[static_cast<size_t>(j)];
         const double sep = ns.dot(pk - ob.center_world) -
                            std::sqrt(ns.dot(ob.shape * ns) + p.support_epsilon * p.support_epsilon);
-        if (sep >= rho && ns.squaredNorm() <= 1.0) n = ns;
+        if (sep >= rho) n = ns;
       }
       start.w.segment<3>(nlp.normalIndex(k, j)) = n;
     }

@@ -46,6 +46,7 @@ constexpr double kDeltaWMax = 1e40;    // max_hessian_perturbation
 // 13 x 1.12; 0.2: 24 x 1.66, 8 x 1.18, 13 x 1.17; 0.1: 22 x 1.94, 8 x 1.36, 12 x 1.25;
 // 0.05: 20 x 2.23, 8 x 1.40, 14 x 1.35.
 constexpr double kKappaWMinus = 0.2;
+constexpr double kDeltaWRestart = 1e-10;  // see the inertia correction in solve()
 constexpr double kKappaWPlus = 8.0;
 constexpr double kKappaWPlusBar = 100.0;
 constexpr double kMultInitMax = 1e3;   // constr_mult_init_max
@@ -664,6 +665,13 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
     // one rather than 0 (which then fails nearly always): measured with Ipopt's 1/3 decrease, cold
     // solves 36 -> 34 iterations median and 2.38 -> 1.44 factorisations per iteration, warm 8 -> 9
     // and 1.41 -> 1.09, overlap 13 -> 13 and 1.37 -> 1.12.
+    // Once the decreased delta_w would be negligible (below kDeltaWRestart), the next iteration
+    // tries 0 again and a later need starts afresh at kDeltaW0, as in a first correction; else
+    // delta_w would decay to kDeltaWMin and a later need would climb back from there by 8x steps.
+    if (last_needed && kKappaWMinus * delta_last < kDeltaWRestart) {
+      last_needed = false;
+      delta_last = 0.0;
+    }
     double delta = last_needed ? std::max(kDeltaWMin, kKappaWMinus * delta_last) : 0.0;
     bool factored = false;
     // delta_w on the states, inputs and Fisher entries only when the separating directions' blocks
@@ -674,14 +682,22 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
     bool damp_all = false;
     const double prox = adaptive ? std::min(kNormalProximal, kNormalProximalPerMu * mu) : kNormalProximal;
     for (int trial = 0; trial < 200; ++trial) {
-      for (int i = 0; i < n; ++i) {
-        diagx(i) = isFixed(i) ? 0.0 : sigx(i) + (damp_all || I.damped[static_cast<size_t>(i)] ? delta : 0.0);
-        if (I.undamped[static_cast<size_t>(i)]) diagx(i) += prox;
-      }
-      for (int r = 0; r < m; ++r) diags(r) = isIneq(r) ? sigs(r) : 0.0;
       auto ta = Clock::now();
-      I.kkt->assemble(I.hv.data(), I.jv.data(), diagx, diags);
-      if (trial == 0 && I.has_undamped) damp_all = !I.kkt->definiteOn(I.undamped);
+      auto assembleWith = [&]() {
+        for (int i = 0; i < n; ++i) {
+          diagx(i) = isFixed(i) ? 0.0 : sigx(i) + (damp_all || I.damped[static_cast<size_t>(i)] ? delta : 0.0);
+          if (I.undamped[static_cast<size_t>(i)]) diagx(i) += prox;
+        }
+        for (int r = 0; r < m; ++r) diags(r) = isIneq(r) ? sigs(r) : 0.0;
+        I.kkt->assemble(I.hv.data(), I.jv.data(), diagx, diags);
+      };
+      assembleWith();
+      if (trial == 0 && I.has_undamped) {
+        // The separating directions' blocks do not depend on delta_w; when they are not definite,
+        // a first trial with delta_w > 0 (the decreased one) goes on every variable, as later ones.
+        damp_all = !I.kkt->definiteOn(I.undamped);
+        if (damp_all && delta > 0.0) assembleWith();
+      }
       profile_.assemble_s += since(ta);
       ta = Clock::now();
       const bool ok = I.kkt->factor();
