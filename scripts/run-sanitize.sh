@@ -9,9 +9,10 @@
 # messages; no benchmark), a persistent build directory (a second run recompiles only what
 # changed) and ccache when installed. RATTLE_SANITIZE_JOBS compile jobs (default 1).
 #
-# Reports: every instrumented process (gtest, node, runner) writes its ASan / LSan / UBSan report
-# to .ws/sanitize/reports/<tool>.<pid> (a node's report never reaches rostest otherwise: it is
-# printed when roslaunch stops the node, after the test has passed). halt_on_error ends the
+# Reports: every instrumented process (gtest, node, runner) writes its ASan / LSan report to
+# .ws/sanitize/reports/<tool>.<pid> (a node's report never reaches rostest otherwise: it is
+# printed when roslaunch stops the node, after the test has passed); UBSan reports go to stderr
+# and are collected from the test log, the gtest logs and the nodes' logs (.ws/sanitize/ros_home). halt_on_error ends the
 # process at its first report, so a gtest with a report has no result file or a failed one.
 # RATTLE_SANITIZE_TESTS=gtest runs only the gtests.
 set -uo pipefail
@@ -76,7 +77,13 @@ results="$ws/build/test_results"
 rm -rf "$results" "$reports"
 mkdir -p "$results" "$reports"
 export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0:strict_string_checks=1:log_path=$reports/asan"
-export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:log_path=$reports/ubsan"
+# UBSan in this combined build ignores log_path (measured with GCC 12: the report goes to stderr
+# whatever UBSAN_OPTIONS or ASAN_OPTIONS say), so its reports are collected from the logs below.
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+# The nodes' logs (their stderr) in a folder of this run, searched for UBSan reports afterwards.
+export ROS_HOME="$ws/ros_home"
+rm -rf "$ROS_HOME"
+mkdir -p "$ROS_HOME"
 export LSAN_OPTIONS="log_path=$reports/lsan:suppressions=$root/scripts/sanitize/lsan.supp"
 export RATTLE_SOURCE_DIR="$root"
 # The in-process runner the experiments test starts (scripts/run-experiments.sh): this build's.
@@ -111,5 +118,11 @@ for f in "$reports"/*; do
   echo "SANITIZER REPORT $f: $(grep -m1 -E 'ERROR: (Address|Leak)Sanitizer|runtime error:' "$f")"
   grep -m3 -E '^ +#[0-9]+ 0x[0-9a-f]+ in .*rattle' "$f" | sed 's/^/    /'
 done
+# UBSan reports (stderr): in the gtest and rostest logs and the nodes' logs; one failure each.
+while IFS= read -r line; do
+  [ -n "$line" ] || continue
+  extra=$((extra + 1))
+  echo "SANITIZER REPORT (UBSan) $line"
+done < <(grep -rH "runtime error:" "$ws"/test.log "$ws"/gtest-*.log "$ROS_HOME" 2>/dev/null | sort -u)
 echo "[sanitize] finished in $(( $(date +%s) - start )) s (logs: $ws/*.log, reports: $reports)"
 python3 "$root/scripts/count_tests.py" "$results" --extra-failures "$extra"
