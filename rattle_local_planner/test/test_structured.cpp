@@ -1,6 +1,7 @@
 // The structured solver: its Newton-system solve and inertia against a dense factorisation of the
 // same KKT matrix, and its optimum against Ipopt's on the ISS problems (cold, warm, obstacles
 // active, information term on and off).
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -15,6 +16,7 @@
 #include "iss_segment.h"
 #include "rattle/local_planner/initial_guess.h"
 #include "rattle/local_planner/nlp_builder.h"
+#include "rattle/local_planner/start_aware.h"
 #include "rattle/local_planner/stage_kkt.h"
 #include "rattle/local_planner/structured_solver.h"
 #include "rattle/model/rigid_body.h"
@@ -249,4 +251,76 @@ TEST_F(StructuredTest, SameOptimumAsIpopt) {
     }
   }
   EXPECT_GT(active, 0) << "no case had an active obstacle constraint";
+}
+
+// A warm start keeps the previous solution's separating directions where they still separate the
+// re-simulated positions (inside the unit ball), and starts no separation row infeasible that the
+// cold start's outward normal would start feasible: replans 1 and N / 4 steps later, from the
+// planned state plus a velocity offset (the tracked state is never exactly the plan).
+TEST_F(StructuredTest, WarmGuessSeparatesWhereverTheOutwardNormalDoes) {
+  const model::MeasurementModel mm = iss::issMeasurementModel(scenario);
+  PlanRequest req = iss::issRequest(scenario, reference, 30.0);
+  LocalPlan out;
+  out.gamma = Theta(50, 20, 20, 20);
+  const PlanProblem problem = buildProblem(settings, mm, req, &out);
+  ASSERT_EQ(problem.nlp.obstacles.size(), 2u);
+  StructuredSession session(settings);
+  const PlannerNlp& nlp0 = session.prepare(StartKind::kCold, problem.nlp);
+  const PrimalDual cold = initialGuess(nlp0, nullptr, -1, problem.force_ball_n, req.world.obstacles);
+  const SolveResult res = session.solve(cold, std::chrono::steady_clock::now() + std::chrono::hours(1), nullptr);
+  ASSERT_EQ(res.status, PlanStatus::kSolved) << res.message;
+  ASSERT_TRUE(res.finalized);
+  WarmStart warm;
+  warm.t0_s = req.t0_s;
+  warm.num_obstacles = 2;
+  warm.point = res.final_point;
+  const int N = settings.horizon_steps;
+  // The same solution with every separating direction reversed: none of them separates any more,
+  // so each must be replaced by the outward normal.
+  WarmStart reversed = warm;
+  for (int k = 1; k <= N; ++k) {
+    for (int j = 0; j < 2; ++j) reversed.point.w.segment<3>(nlp0.normalIndex(k, j)) *= -1.0;
+  }
+  int kept = 0, fresh = 0, replaced = 0;
+  for (const WarmStart* from : {&warm, &reversed})
+  for (int shift : {1, N / 4}) {
+    PlanRequest next = req;
+    next.t0_s = req.t0_s + shift * settings.dt_s;
+    next.x0 = res.plan.segment<model::kNx>(nlp0.blockIndex(shift));
+    next.x0.segment<3>(model::kVel) += Vec3(2e-3, -1e-3, 1e-3);
+    LocalPlan next_out;
+    next_out.gamma = out.gamma;
+    const PlanProblem p2 = buildProblem(settings, mm, next, &next_out);
+    const PlannerNlp nlp(p2.nlp);
+    ASSERT_EQ(warmShift(from, next.t0_s, p2.nlp), shift);
+    const PrimalDual g = initialGuess(nlp, from, shift, p2.force_ball_n, next.world.obstacles);
+    std::vector<double> c(static_cast<size_t>(nlp.numConstraints())), lo(c.size()), hi(c.size());
+    nlp.constraints(g.w.data(), c.data());
+    nlp.constraintBounds(lo.data(), hi.data());
+    for (int k = 1; k <= N; ++k) {
+      const Vec3 pk = g.w.segment<3>(nlp.blockIndex(k) + model::kPos);
+      for (int j = 0; j < 2; ++j) {
+        const Vec3 n = g.w.segment<3>(nlp.normalIndex(k, j));
+        EXPECT_LE(n.squaredNorm(), 1.0 + 1e-12) << "shift " << shift << " node " << k << " obstacle " << j;
+        const auto& ob = p2.nlp.obstacles[static_cast<size_t>(j)];
+        const Vec3 no = outwardNormal(next.world.obstacles[static_cast<size_t>(j)], pk);
+        const double sep_outward =
+            no.dot(pk - ob.center_world) - std::sqrt(no.dot(ob.shape * no) + p2.nlp.support_epsilon * p2.nlp.support_epsilon);
+        const size_t row = static_cast<size_t>(nlp.obstacleRow(k, j));
+        if (sep_outward >= lo[row]) {
+          EXPECT_GE(c[row], lo[row] - 1e-12) << "shift " << shift << " node " << k << " obstacle " << j;
+        }
+        if (from == &reversed) {
+          EXPECT_LT((n - no).norm(), 1e-12) << "a reversed direction was kept: shift " << shift << " node " << k;
+          ++replaced;
+        } else {
+          ((n - no).norm() > 1e-12 ? kept : fresh) += 1;
+        }
+      }
+    }
+  }
+  // The shifted directions are used, not only the outward normals.
+  EXPECT_GT(kept, 0);
+  std::printf("warm guesses: %d separating directions kept from the previous solution, %d outward normals; "
+              "%d reversed ones replaced\n", kept, fresh, replaced);
 }
