@@ -175,7 +175,7 @@ Excitation searchExcitation(const PlannerNlp& nlp, const Eigen::VectorXd& w_shif
 
 /// The previous multipliers shifted like the primal blocks (bound multipliers 1e-6 and constraint
 /// multipliers 0 where there is none); the Fisher total and its rows carry over as they are.
-void shiftMultipliers(const PlannerNlp& nlp, const WarmStart& warm, int shift, PrimalDual* start) {
+void shiftMultipliers(const PlannerNlp& nlp, const WarmStart& warm, int shift, bool tail_directions, PrimalDual* start) {
   const NlpProblem& p = nlp.problem();
   const int N = p.N;
   const int nobs = nlp.numObstacles();
@@ -205,7 +205,7 @@ void shiftMultipliers(const PlannerNlp& nlp, const WarmStart& warm, int shift, P
   }
   // The tail's separating directions repeat the last node's (initialGuess, where the separation at
   // the tail's position holds; else the outward normal), and so do their multipliers.
-  for (int k = std::max(1, N - shift + 1); k <= N; ++k) {
+  for (int k = std::max(1, N - shift + 1); tail_directions && k <= N; ++k) {
     for (int j = 0; j < nobs; ++j) {
       start->zl.segment<3>(nlp.normalIndex(k, j)) = zl.segment<3>(nlp.normalIndex(N, j));
       start->zu.segment<3>(nlp.normalIndex(k, j)) = zu.segment<3>(nlp.normalIndex(N, j));
@@ -232,7 +232,7 @@ int warmShift(const WarmStart* warm, double t0_s, const NlpProblem& p) {
 }
 
 PrimalDual initialGuess(const PlannerNlp& nlp, const WarmStart* warm, int shift, double force_ball_n,
-                        const std::vector<model::Ellipsoid>& obstacles) {
+                        const std::vector<model::Ellipsoid>& obstacles, bool shift_directions) {
   PrimalDual start;
   const Eigen::VectorXd w_shifted = shiftedBlocks(nlp, warm, shift);
   if (shift < 0) {
@@ -255,7 +255,7 @@ PrimalDual initialGuess(const PlannerNlp& nlp, const WarmStart* warm, int shift,
     const double rho = p.clearance_per_node.empty() ? p.clearance : p.clearance_per_node[static_cast<size_t>(k)];
     for (int j = 0; j < nlp.numObstacles(); ++j) {
       Vec3 n = outwardNormal(obstacles[static_cast<size_t>(j)], pk);
-      if (shift >= 0) {
+      if (shift >= 0 && shift_directions) {
         // Scaled back into the unit ball: a direction on its |n| = 1 bound carries the solver's
         // tolerance on either side of it.
         Vec3 ns = warm->point.w.segment<3>(nlp.normalIndex(std::min(k + shift, N), j));
@@ -268,7 +268,7 @@ PrimalDual initialGuess(const PlannerNlp& nlp, const WarmStart* warm, int shift,
       start.w.segment<3>(nlp.normalIndex(k, j)) = n;
     }
   }
-  if (shift >= 0) shiftMultipliers(nlp, *warm, shift, &start);
+  if (shift >= 0) shiftMultipliers(nlp, *warm, shift, shift_directions, &start);
   return start;
 }
 

@@ -156,7 +156,8 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
   const int shift = warmShift(settings_.warm_start ? warm_.get() : nullptr, req.t0_s, problem.nlp);
   const StartKind kind = shift >= 0 ? StartKind::kWarm : StartKind::kCold;
   const PlannerNlp& nlp = structured_ ? structured_->prepare(kind, problem.nlp) : session_->prepare(kind, problem.nlp);
-  const PrimalDual start = initialGuess(nlp, warm_.get(), shift, problem.force_ball_n, req.world.obstacles);
+  const PrimalDual start =
+      initialGuess(nlp, warm_.get(), shift, problem.force_ball_n, req.world.obstacles, structured_ != nullptr);
   out.warm_started = shift >= 0;
 
   const auto deadline = t_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(

@@ -29,9 +29,12 @@ int warmShift(const WarmStart* warm, double t0_s, const NlpProblem& p);
 /// The starting point for `nlp` (the problem prepared for this plan): shifted from `warm` when
 /// shift >= 0 (with multipliers), else the cold guess (primal only). `force_ball_n` bounds the cold
 /// excitation's force amplitude; `obstacles` (in the order of the problem's) give the separating
-/// directions.
+/// directions: the outward unit normal at each node, or, in a warm start with
+/// `shift_directions`, the previous solution's direction wherever it still separates the node's
+/// position with the clearance (the structured solver's choice; Ipopt's warm starts do better
+/// from the outward normals, measured in the README).
 PrimalDual initialGuess(const PlannerNlp& nlp, const WarmStart* warm, int shift, double force_ball_n,
-                        const std::vector<model::Ellipsoid>& obstacles);
+                        const std::vector<model::Ellipsoid>& obstacles, bool shift_directions = true);
 
 }  // namespace local_planner
 }  // namespace rattle
