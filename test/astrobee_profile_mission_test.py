@@ -32,8 +32,8 @@ class AstrobeeProfileMission(unittest.TestCase):
             # emulated = factor x measured, cycle by cycle, so also in the mean
             self.assertAlmostEqual(r["emulated_mean_ms"], want["factor"] * r["host_mean_ms"],
                                    delta=1e-6 * r["emulated_mean_ms"] + 1e-9, msg=node)
-        # the local plans really waited: their compute on the MLP is 14.5 x longer than here
-        self.assertGreater(rows["local_planner"]["emulated_mean_ms"], 10.0 * rows["local_planner"]["host_mean_ms"])
+            # the profile's computers are slower than this one: every result really waited
+            self.assertGreater(r["emulated_mean_ms"], r["host_mean_ms"], node)
 
 
 if __name__ == "__main__":

@@ -49,6 +49,7 @@
 namespace rattle {
 namespace {
 
+using local_planner::BudgetClock;
 using local_planner::LocalPlan;
 using local_planner::LocalPlanner;
 using local_planner::LocalPlannerSettings;
@@ -303,9 +304,11 @@ class LocalPlannerNode {
   }
 
   /// Timing profile: the solver's budget is the emulated computer's, so here it lasts budget / factor
-  /// (a solve cut at its budget on the robot is cut here too, and held for at most the budget).
+  /// (a solve cut at its budget on the robot is cut here too, and held for at most the budget),
+  /// counted on the clock the hold is: the thread's CPU time, so a busy host costs no iterations.
   LocalPlannerSettings onEmulatedComputer(LocalPlannerSettings s) const {
     s.wall_time_budget_s /= timer_.factor();
+    if (timer_.measuresThreadCpu()) s.budget_clock = BudgetClock::kThreadCpu;
     return s;
   }
 

@@ -260,10 +260,7 @@ PrimalDual initialGuess(const PlannerNlp& nlp, const WarmStart* warm, int shift,
         // tolerance on either side of it.
         Vec3 ns = warm->point.w.segment<3>(nlp.normalIndex(std::min(k + shift, N), j));
         ns /= std::max(1.0, ns.norm());
-        const auto& ob = p.obstacles[static_cast<size_t>(j)];
-        const double sep = ns.dot(pk - ob.center_world) -
-                           std::sqrt(ns.dot(ob.shape * ns) + p.support_epsilon * p.support_epsilon);
-        if (sep >= rho) n = ns;
+        if (nlp.separation(j, ns, pk) >= rho) n = ns;
       }
       start.w.segment<3>(nlp.normalIndex(k, j)) = n;
     }

@@ -32,10 +32,10 @@ class IpoptSession::Tnlp : public Ipopt::TNLP {
   };
   Outcome outcome;
 
-  void begin(const PrimalDual& start, std::chrono::steady_clock::time_point deadline, const std::atomic<bool>* cancel,
+  void begin(const PrimalDual& start, const SolveBudget* budget, const std::atomic<bool>* cancel,
              double feasibility_tolerance) {
     start_ = &start;
-    deadline_ = deadline;
+    budget_ = budget;
     cancel_ = cancel;
     feasibility_tolerance_ = feasibility_tolerance;
     outcome = Outcome();
@@ -118,7 +118,7 @@ class IpoptSession::Tnlp : public Ipopt::TNLP {
     // The point of the last Jacobian evaluation is the current iterate.
     if (have_last_jac_w_) keepIfBestFeasible(last_jac_w_, false);
     if (cancel_ != nullptr && cancel_->load()) return false;
-    return std::chrono::steady_clock::now() < deadline_;
+    return budget_ == nullptr || !budget_->expired();
   }
   void finalize_solution(Ipopt::SolverReturn status, Ipopt::Index n, const Ipopt::Number* x, const Ipopt::Number* z_L,
                          const Ipopt::Number* z_U, Ipopt::Index m, const Ipopt::Number*, const Ipopt::Number* lambda,
@@ -151,7 +151,7 @@ class IpoptSession::Tnlp : public Ipopt::TNLP {
   }
 
   const PrimalDual* start_{nullptr};
-  std::chrono::steady_clock::time_point deadline_{std::chrono::steady_clock::time_point::max()};
+  const SolveBudget* budget_{nullptr};  // the caller's, alive for the solve
   const std::atomic<bool>* cancel_{nullptr};
   double feasibility_tolerance_{1e-6};
   Eigen::VectorXd last_jac_w_;
@@ -220,7 +220,7 @@ const PlannerNlp& IpoptSession::prepare(StartKind kind, const NlpProblem& p) {
   return slot.tnlp->nlp;
 }
 
-SolveResult IpoptSession::solve(const PrimalDual& start, std::chrono::steady_clock::time_point deadline,
+SolveResult IpoptSession::solve(const PrimalDual& start, const SolveBudget& budget,
                                 const std::atomic<bool>* cancel) {
   SolveResult res;
   if (current_ == nullptr) {
@@ -231,7 +231,7 @@ SolveResult IpoptSession::solve(const PrimalDual& start, std::chrono::steady_clo
   Tnlp& tnlp = *slot.tnlp;
   Ipopt::ApplicationReturnStatus rs = Ipopt::Internal_Error;
   auto run = [&](bool same_structure) {
-    tnlp.begin(start, deadline, cancel, feasibility_tolerance_);
+    tnlp.begin(start, &budget, cancel, feasibility_tolerance_);
     slot.app->Options()->SetStringValue("warm_start_same_structure", same_structure ? "yes" : "no");
     try {
       rs = same_structure ? slot.app->ReOptimizeTNLP(slot.tnlp) : slot.app->OptimizeTNLP(slot.tnlp);

@@ -139,6 +139,8 @@ void extractPlan(const PlannerNlp& nlp, const Eigen::VectorXd& w, const PlanRequ
 
 LocalPlan LocalPlanner::plan(const PlanRequest& req) {
   const auto t_start = std::chrono::steady_clock::now();
+  // The budget covers the whole plan: building the problem and the guess as well as the solve.
+  const SolveBudget budget(settings_.wall_time_budget_s, settings_.budget_clock);
   LocalPlan out;
   out.t0_s = req.t0_s;
   out.dt_s = settings_.dt_s;
@@ -160,9 +162,7 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
       initialGuess(nlp, warm_.get(), shift, problem.force_ball_n, req.world.obstacles, structured_ != nullptr);
   out.warm_started = shift >= 0;
 
-  const auto deadline = t_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                      std::chrono::duration<double>(settings_.wall_time_budget_s));
-  SolveResult res = structured_ ? structured_->solve(start, deadline, &cancel_) : session_->solve(start, deadline, &cancel_);
+  SolveResult res = structured_ ? structured_->solve(start, budget, &cancel_) : session_->solve(start, budget, &cancel_);
   out.status = res.status;
   out.message = res.message;
   out.iterations = res.iterations;

@@ -134,11 +134,9 @@ void PlannerNlp::constraints(const double* w, double* c) const {
   for (int k = 1; k <= p_.N; ++k) {
     const Vec3 r = Eigen::Map<const Vec3>(w + blockIndex(k) + kPos);
     for (int j = 0; j < nobs_; ++j) {
-      const auto& ob = p_.obstacles[static_cast<size_t>(j)];
       const Vec3 n = Eigen::Map<const Vec3>(w + normalIndex(k, j));
       const int row = obstacleRow(k, j);
-      const double s = std::sqrt(n.dot(ob.shape * n) + p_.support_epsilon * p_.support_epsilon);
-      c[row] = n.dot(r - ob.center_world) - s;
+      c[row] = separation(j, n, r);
       c[row + 1] = n.squaredNorm();
     }
   }

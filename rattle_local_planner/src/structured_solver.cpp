@@ -244,7 +244,7 @@ struct Iterate {
 
 }  // namespace
 
-SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point deadline,
+SolveResult StructuredSession::solve(const PrimalDual& start, const SolveBudget& budget,
                                      const std::atomic<bool>* cancel) {
   const auto t_begin = Clock::now();
   profile_ = StructuredProfile();
@@ -591,7 +591,7 @@ SolveResult StructuredSession::solve(const PrimalDual& start, Clock::time_point 
       outcome = Outcome::kCancelled;
       break;
     }
-    if (Clock::now() >= deadline) {
+    if (budget.expired()) {
       outcome = Outcome::kTimeout;
       break;
     }

@@ -157,15 +157,37 @@ TEST_F(IssPlannerTest, WarmStartFromTheShiftedSolutionConvergesInFewerIterations
 
 TEST_F(IssPlannerTest, ExhaustedBudgetIsAStatusNotAnException) {
   settings.wall_time_budget_s = 1e-6;
-  LocalPlanner planner(settings, iss::issMeasurementModel(scenario));
-  const LocalPlan p = planner.plan(iss::issRequest(scenario, reference, 0.0));
-  EXPECT_TRUE(p.status == PlanStatus::kTimeoutFeasible || p.status == PlanStatus::kTimeoutNoFeasible)
-      << toString(p.status);
-  if (hasPlan(p.status)) {
-    EXPECT_LT(p.max_constraint_violation, 1e-5);
-  } else {
-    EXPECT_TRUE(p.x.empty());
+  for (const BudgetClock clock : {BudgetClock::kWall, BudgetClock::kThreadCpu}) {
+    settings.budget_clock = clock;
+    LocalPlanner planner(settings, iss::issMeasurementModel(scenario));
+    const LocalPlan p = planner.plan(iss::issRequest(scenario, reference, 0.0));
+    EXPECT_TRUE(p.status == PlanStatus::kTimeoutFeasible || p.status == PlanStatus::kTimeoutNoFeasible)
+        << toString(p.status);
+    if (hasPlan(p.status)) {
+      EXPECT_LT(p.max_constraint_violation, 1e-5);
+    } else {
+      EXPECT_TRUE(p.x.empty());
+    }
   }
+}
+
+TEST(SolveBudget, ThreadCpuBudgetCountsOnlyTheThreadsOwnWork) {
+  // Time the thread spends not running (asleep here; waiting for a core on a busy host) uses up a
+  // wall budget but not a CPU-time one.
+  const SolveBudget cpu(0.05, BudgetClock::kThreadCpu);
+  const SolveBudget wall(0.05, BudgetClock::kWall);
+  std::this_thread::sleep_for(std::chrono::milliseconds(150));
+  EXPECT_TRUE(wall.expired());
+  EXPECT_FALSE(cpu.expired()) << cpu.elapsed() << " s of CPU time while asleep";
+  EXPECT_LT(cpu.elapsed(), 0.01);
+  // Work of the thread does use it up (bounded wait, so a lost clock fails instead of hanging).
+  const auto t0 = std::chrono::steady_clock::now();
+  volatile double sink = 0.0;
+  while (!cpu.expired() && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(20)) sink = sink + 1.0;
+  EXPECT_TRUE(cpu.expired());
+  EXPECT_GE(cpu.elapsed(), 0.05);
+  EXPECT_FALSE(SolveBudget::unlimited().expired());
+  EXPECT_TRUE(SolveBudget(0.0, BudgetClock::kThreadCpu).expired());
 }
 
 TEST_F(IssPlannerTest, CancelFromAnotherThreadStopsTheSolve) {

@@ -267,7 +267,7 @@ TEST_F(StructuredTest, WarmGuessSeparatesWhereverTheOutwardNormalDoes) {
   StructuredSession session(settings);
   const PlannerNlp& nlp0 = session.prepare(StartKind::kCold, problem.nlp);
   const PrimalDual cold = initialGuess(nlp0, nullptr, -1, problem.force_ball_n, req.world.obstacles);
-  const SolveResult res = session.solve(cold, std::chrono::steady_clock::now() + std::chrono::hours(1), nullptr);
+  const SolveResult res = session.solve(cold, SolveBudget::unlimited(), nullptr);
   ASSERT_EQ(res.status, PlanStatus::kSolved) << res.message;
   ASSERT_TRUE(res.finalized);
   WarmStart warm;
@@ -302,10 +302,8 @@ TEST_F(StructuredTest, WarmGuessSeparatesWhereverTheOutwardNormalDoes) {
       for (int j = 0; j < 2; ++j) {
         const Vec3 n = g.w.segment<3>(nlp.normalIndex(k, j));
         EXPECT_LE(n.squaredNorm(), 1.0 + 1e-12) << "shift " << shift << " node " << k << " obstacle " << j;
-        const auto& ob = p2.nlp.obstacles[static_cast<size_t>(j)];
         const Vec3 no = outwardNormal(next.world.obstacles[static_cast<size_t>(j)], pk);
-        const double sep_outward =
-            no.dot(pk - ob.center_world) - std::sqrt(no.dot(ob.shape * no) + p2.nlp.support_epsilon * p2.nlp.support_epsilon);
+        const double sep_outward = nlp.separation(j, no, pk);
         const size_t row = static_cast<size_t>(nlp.obstacleRow(k, j));
         if (sep_outward >= lo[row]) {
           EXPECT_GE(c[row], lo[row] - 1e-12) << "shift " << shift << " node " << k << " obstacle " << j;

@@ -46,9 +46,9 @@ class IpoptSession {
   /// The NLP of `p` in the slot of `kind`, made current: the slot's kept NLP with p's data when its
   /// structure can be re-solved (same layout, built by a previous solve), else a new one.
   const PlannerNlp& prepare(StartKind kind, const NlpProblem& p);
-  /// Solves the current NLP from `start` until it converges, `deadline` passes or `*cancel` is set
+  /// Solves the current NLP from `start` until it converges, `budget` expires or `*cancel` is set
   /// (then kCancelled). Exceptions from the solver become a status (and a message), never escape.
-  SolveResult solve(const PrimalDual& start, std::chrono::steady_clock::time_point deadline,
+  SolveResult solve(const PrimalDual& start, const SolveBudget& budget,
                     const std::atomic<bool>* cancel);
 
  private:

@@ -19,6 +19,7 @@
 /// The Fisher total is one border of 7 variables and 7 rows rather than 7 running sums carried in
 /// every stage, which keeps the stage coupling (what the sparse factorisation has to eliminate per
 /// stage) at the states themselves.
+#include <cmath>
 #include <vector>
 
 #include "rattle/local_planner/information.h"
@@ -106,6 +107,12 @@ class PlannerNlp {
   /// First of the 7 Fisher definition rows.
   int fisherRow() const { return kRowsPerStage * p_.N; }
   int obstacleRow(int k, int j) const { return fisherRow() + kNf + 2 * ((k - 1) * nobs_ + j); }
+  /// The separation of position r from obstacle j along direction n, n^T (r - c) - sqrt(n^T Q n + eps^2):
+  /// the value of obstacle row (k, j), which must be at least the clearance.
+  double separation(int j, const Vec3& n, const Vec3& r) const {
+    const auto& ob = p_.obstacles[static_cast<size_t>(j)];
+    return n.dot(r - ob.center_world) - std::sqrt(n.dot(ob.shape * n) + p_.support_epsilon * p_.support_epsilon);
+  }
   /// Rows of the world force constraint per stage (3, 1 or 0) and the first row of stage k < N.
   static int forceRowsPerStage(WorldForceConstraint c) {
     return c == WorldForceConstraint::kWorldBox ? 3 : c == WorldForceConstraint::kBall ? 1 : 0;

@@ -3,6 +3,7 @@
 /// Settings of the information-aware local planner, loaded once from config/local_planner.yaml.
 #include <string>
 
+#include "rattle/local_planner/solve_budget.h"
 #include "rattle/model/config.h"
 #include "rattle/model/scenario.h"
 #include "rattle/model/types.h"
@@ -99,7 +100,10 @@ struct LocalPlannerSettings {
   int max_iterations{400};
   double tolerance{1e-6};             ///< Ipopt tol (scaled NLP error)
   double constraint_tolerance{1e-6};  ///< Ipopt constr_viol_tol and the feasibility test of the best iterate
-  double wall_time_budget_s{4.0};     ///< wall clock per solve
+  double wall_time_budget_s{4.0};     ///< wall clock per solve (on budget_clock)
+  /// The clock wall_time_budget_s is counted on: the wall (config) or, under a timing profile, the
+  /// solving thread's CPU time (set by the node from its LoopTimer, not a config field).
+  BudgetClock budget_clock{BudgetClock::kWall};
   bool exact_hessian{true};           ///< false: Ipopt limited-memory quasi-Newton (comparison only)
   bool warm_start{true};              ///< shift the previous solution and multipliers
   int print_level{0};

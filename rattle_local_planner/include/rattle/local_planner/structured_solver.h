@@ -54,8 +54,8 @@ class StructuredSession {
   /// warm: the start's multipliers, push 1e-6, barrier 1e-5).
   const PlannerNlp& prepare(StartKind kind, const NlpProblem& p);
   /// Solves from `start` (as IpoptSession::solve: converged, or the best feasible iterate when the
-  /// deadline passes, the iterations run out or the method fails; kCancelled on *cancel).
-  SolveResult solve(const PrimalDual& start, std::chrono::steady_clock::time_point deadline,
+  /// budget expires, the iterations run out or the method fails; kCancelled on *cancel).
+  SolveResult solve(const PrimalDual& start, const SolveBudget& budget,
                     const std::atomic<bool>* cancel);
   /// The last solve's profile.
   const StructuredProfile& profile() const { return profile_; }

@@ -135,6 +135,8 @@ class LoopTimer {
   /// Mean mission time between cycle starts (s; 0 before two cycles or without a mission clock).
   double meanPeriod() const { return periods_ ? period_sum_s_ / static_cast<double>(periods_) : 0.0; }
   double factor() const { return factor_; }
+  /// Whether compute time is the loop thread's CPU time (under a profile) rather than wall time.
+  bool measuresThreadCpu() const { return factor_ > 1.0; }
   std::uint64_t cycles() const { return cycles_; }
   std::uint64_t deadlineMisses() const { return misses_; }
   /// Largest emulated compute time beyond the deadline (s).
@@ -153,7 +155,7 @@ class LoopTimer {
   /// The compute time of the cycle since start(): see the file comment.
   double elapsed() const {
     const double wall = std::chrono::duration<double>(Clock::now() - t0_).count();
-    if (factor_ <= 1.0) return wall;
+    if (!measuresThreadCpu()) return wall;
     const double cpu = threadCpuSeconds();
     return cpu >= 0.0 && cpu0_ >= 0.0 ? cpu - cpu0_ : wall;
   }
