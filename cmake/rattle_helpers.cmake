@@ -51,8 +51,11 @@ function(rattle_add_gtest target)
       # at test time through the emulator, so that the per-test timeout bounds one case and a slow
       # program no longer loses every result it had not written yet.
       include(GoogleTest)
+      # Named <program>.<suite>.<case>: two programs may hold a case of the same name (estimator and
+      # tube MPC: Settings.BadValuesNameFileAndField), whose result files would otherwise overwrite
+      # each other (the count then came out one short of ctest's).
       gtest_discover_tests(${target}
-        DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 300 NO_PRETTY_VALUES
+        DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 300 NO_PRETTY_VALUES TEST_PREFIX "${target}."
         XML_OUTPUT_DIR ${CMAKE_BINARY_DIR}/test_results
         PROPERTIES ENVIRONMENT "RATTLE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
     else()
