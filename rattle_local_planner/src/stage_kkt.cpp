@@ -1,8 +1,10 @@
 #include "rattle/local_planner/stage_kkt.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace rattle {
 namespace local_planner {
@@ -123,6 +125,30 @@ StageKkt::StageKkt(const PlannerNlp& nlp, const std::vector<char>& fixed, const 
       d = Dst{kIneq, 0, 0, -1};
     }
   }
+  // E_k's structure, fixed by the Jacobian's: lower triangular (the identity but for the velocity
+  // information rows' -b_k on v_{k+1}) is solved by substitution over its strictly lower entries,
+  // in row order; anything else by a dense LU.
+  {
+    std::vector<std::vector<std::pair<int, int>>> lower(st_.size());
+    for (const Dst& d : jdst_) {
+      if (d.mat != 2) continue;
+      Stage& s = st_[static_cast<size_t>(d.where)];
+      const int r = d.flat % static_cast<int>(s.E.rows()), c = d.flat / static_cast<int>(s.E.rows());
+      if (c > r) s.Etri = false;
+      if (c < r) lower[static_cast<size_t>(d.where)].emplace_back(r, c);
+    }
+    for (size_t k = 0; k < st_.size(); ++k) {
+      auto& l = lower[k];
+      std::sort(l.begin(), l.end());
+      l.erase(std::unique(l.begin(), l.end()), l.end());
+      Stage& s = st_[k];
+      for (const auto& rc : l) {
+        s.Er.push_back(rc.first);
+        s.Ec.push_back(rc.second);
+      }
+      s.Ev.assign(s.Er.size(), 0.0);
+    }
+  }
   // Hessian entries.
   hdst_.resize(hrows.size());
   for (size_t i = 0; i < hrows.size(); ++i) {
@@ -206,31 +232,17 @@ bool StageKkt::factor() {
   for (int k = N_; k >= 0; --k) {
     Stage& s = st_[static_cast<size_t>(k)];
     const int nz = s.nz, nv = s.nv;
-    Eigen::MatrixXd Qt = s.H.topLeftCorner(nz, nz);
+    // Work matrices kept in the stage: same sizes every factorisation, so no allocation.
+    Eigen::MatrixXd& Qt = s.Qt;
+    Eigen::MatrixXd& Rt = s.Rt;
+    Qt = s.H.topLeftCorner(nz, nz);
     s.St = s.H.bottomLeftCorner(nv, nz);
-    Eigen::MatrixXd Rt = s.H.bottomRightCorner(nv, nv);
+    Rt = s.H.bottomRightCorner(nv, nv);
     if (k < N_) {
-      // E_k: the stage rows' block on z_{k+1}, the identity but for the velocity information rows'
-      // -b_k on v_{k+1} (lower triangular): sparse substitution, else a dense LU.
-      s.Etri = true;
-      s.Er.clear();
-      s.Ec.clear();
-      s.Ev.clear();
+      // E_k (structure from the constructor): its strictly lower values, or a dense LU.
       s.Ediag = s.E.diagonal();
-      for (int r = 0; r < s.E.rows() && s.Etri; ++r) {
-        for (int c = 0; c < s.E.cols(); ++c) {
-          const double v = s.E(r, c);
-          if (v == 0.0 || r == c) continue;
-          if (c > r) {
-            s.Etri = false;
-            break;
-          }
-          s.Er.push_back(r);
-          s.Ec.push_back(c);
-          s.Ev.push_back(v);
-        }
-      }
       if (s.Etri) {
+        for (size_t e = 0; e < s.Er.size(); ++e) s.Ev[e] = s.E(s.Er[e], s.Ec[e]);
         if (!(s.Ediag.cwiseAbs().minCoeff() > 1e-12) || !s.Ediag.allFinite()) return false;
       } else {
         s.Elu.compute(s.E);
@@ -242,11 +254,11 @@ bool StageKkt::factor() {
       s.B = -s.Jc.rightCols(nv);
       solveE(s, &s.B);
       const Eigen::MatrixXd& Pn = st_[static_cast<size_t>(k + 1)].P;
-      const Eigen::MatrixXd PA = Pn * s.A;
-      const Eigen::MatrixXd PB = Pn * s.B;
-      Qt.noalias() += s.A.transpose() * PA;
-      s.St.noalias() += s.B.transpose() * PA;
-      Rt.noalias() += s.B.transpose() * PB;
+      s.PA.noalias() = Pn * s.A;
+      s.PB.noalias() = Pn * s.B;
+      Qt.noalias() += s.A.transpose() * s.PA;
+      s.St.noalias() += s.B.transpose() * s.PA;
+      Rt.noalias() += s.B.transpose() * s.PB;
     }
     if (nv > 0) {
       s.Rllt.compute(Rt);
@@ -268,17 +280,21 @@ bool StageKkt::factor() {
       s.K.resize(0, nz);
       s.P = Qt;
     }
-    s.P = 0.5 * (s.P + s.P.transpose()).eval();
+    for (int c = 0; c < s.P.cols(); ++c) {  // symmetrise in place
+      for (int r = c + 1; r < s.P.rows(); ++r) s.P(r, c) = s.P(c, r) = 0.5 * (s.P(r, c) + s.P(c, r));
+    }
     if (!s.P.allFinite()) return false;
   }
   // The banded part for the border's columns: X = K_band^-1 [G^T; 0] (no stage-row part: ry empty).
-  std::vector<Eigen::MatrixXd> rx(st_.size()), ry, xx, xy;
+  // (Swapped with the stages' Xx, Xy: both keep their storage for the next factorisation.)
+  std::vector<Eigen::MatrixXd>& rx = work_gt_;
+  rx.resize(st_.size());
   for (size_t k = 0; k < st_.size(); ++k) rx[k] = st_[k].G.transpose();
-  bandSolve(rx, ry, &xx, &xy);
+  bandSolve(rx, {}, &work_xx_, &work_xy_);
   Eigen::MatrixXd M = Eigen::MatrixXd::Zero(kNf, kNf);
   for (size_t k = 0; k < st_.size(); ++k) {
-    st_[k].Xx = std::move(xx[k]);
-    if (static_cast<int>(k) < N_) st_[k].Xy = std::move(xy[k]);
+    std::swap(st_[k].Xx, work_xx_[k]);
+    if (static_cast<int>(k) < N_) std::swap(st_[k].Xy, work_xy_[k]);
     M.noalias() += st_[k].G * st_[k].Xx;
   }
   // Border Schur complement S = [A, Gf^T; Gf, -M], A = Hff (with its diagonal): inertia (7, 7) when A
@@ -322,53 +338,69 @@ void StageKkt::solveEt(const Stage& s, Eigen::MatrixXd* X) {
 
 void StageKkt::bandSolve(const std::vector<Eigen::MatrixXd>& rx, const std::vector<Eigen::MatrixXd>& ry,
                          std::vector<Eigen::MatrixXd>* dx, std::vector<Eigen::MatrixXd>* dy) const {
+  // Work matrices are members (same sizes call after call: no allocation); p_k and the feed-forward
+  // kf_k per stage, b_k = E_k^-1 ry_k.
   const size_t S = st_.size();
   const int cols = static_cast<int>(rx[0].cols());
-  std::vector<Eigen::MatrixXd> p(S), kf(S), b(S);
+  std::vector<Eigen::MatrixXd>& p = work_p_;
+  std::vector<Eigen::MatrixXd>& kf = work_kf_;
+  std::vector<Eigen::MatrixXd>& b = work_b_;
+  p.resize(S);
+  kf.resize(S);
+  b.resize(S);
   for (int k = N_; k >= 0; --k) {
     const Stage& s = st_[static_cast<size_t>(k)];
-    Eigen::MatrixXd qt = -rx[static_cast<size_t>(k)].topRows(s.nz);
-    Eigen::MatrixXd rt = -rx[static_cast<size_t>(k)].bottomRows(s.nv);
+    Eigen::MatrixXd& pk = p[static_cast<size_t>(k)];
+    Eigen::MatrixXd& rt = work_rt_;
+    pk = -rx[static_cast<size_t>(k)].topRows(s.nz);
+    rt = -rx[static_cast<size_t>(k)].bottomRows(s.nv);
     if (k < N_) {
-      Eigen::MatrixXd h = p[static_cast<size_t>(k + 1)];
+      Eigen::MatrixXd& h = work_h_;
+      h = p[static_cast<size_t>(k + 1)];
       if (!ry.empty()) {
         b[static_cast<size_t>(k)] = ry[static_cast<size_t>(k)];
         solveE(s, &b[static_cast<size_t>(k)]);
         h.noalias() += st_[static_cast<size_t>(k + 1)].P * b[static_cast<size_t>(k)];
       }
-      qt.noalias() += s.A.transpose() * h;
+      pk.noalias() += s.A.transpose() * h;
       rt.noalias() += s.B.transpose() * h;
     }
-    Eigen::MatrixXd& pk = p[static_cast<size_t>(k)];
-    pk = qt;
+    Eigen::MatrixXd& kfk = kf[static_cast<size_t>(k)];
     if (s.nv > 0) {
-      kf[static_cast<size_t>(k)] = -s.Rllt.solve(rt);
-      pk.noalias() += s.St.transpose() * kf[static_cast<size_t>(k)];
+      kfk = rt;
+      s.Rllt.solveInPlace(kfk);
+      kfk = -kfk;
+      pk.noalias() += s.St.transpose() * kfk;
     } else {
-      kf[static_cast<size_t>(k)].resize(0, cols);
+      kfk.resize(0, cols);
     }
   }
   dx->resize(S);
   dy->resize(S);
-  Eigen::MatrixXd dz = Eigen::MatrixXd::Zero(st_[0].nz, cols);
+  Eigen::MatrixXd* dz = &work_dz_[0];
+  Eigen::MatrixXd* dzn = &work_dz_[1];
+  dz->setZero(st_[0].nz, cols);
   for (int k = 0; k <= N_; ++k) {
     const Stage& s = st_[static_cast<size_t>(k)];
-    Eigen::MatrixXd dv = kf[static_cast<size_t>(k)];
-    if (s.nv > 0) dv.noalias() += s.K * dz;
     Eigen::MatrixXd& out = (*dx)[static_cast<size_t>(k)];
     out.resize(s.nz + s.nv, cols);
-    out.topRows(s.nz) = dz;
-    out.bottomRows(s.nv) = dv;
+    out.topRows(s.nz) = *dz;
+    out.bottomRows(s.nv) = kf[static_cast<size_t>(k)];
+    if (s.nv > 0) out.bottomRows(s.nv).noalias() += s.K * *dz;
     if (k < N_) {
-      Eigen::MatrixXd dzn = ry.empty() ? Eigen::MatrixXd::Zero(s.A.rows(), cols) : b[static_cast<size_t>(k)];
-      dzn.noalias() += s.A * dz;
-      dzn.noalias() += s.B * dv;
+      if (ry.empty()) {
+        dzn->setZero(s.A.rows(), cols);
+      } else {
+        *dzn = b[static_cast<size_t>(k)];
+      }
+      dzn->noalias() += s.A * *dz;
+      dzn->noalias() += s.B * out.bottomRows(s.nv);
       // Multipliers of the stage rows: mu_k = -(P_{k+1} dz_{k+1} + p_{k+1}), dy_k = E_k^-T mu_k.
-      Eigen::MatrixXd mu = -p[static_cast<size_t>(k + 1)];
-      mu.noalias() -= st_[static_cast<size_t>(k + 1)].P * dzn;
+      Eigen::MatrixXd& mu = (*dy)[static_cast<size_t>(k)];
+      mu = -p[static_cast<size_t>(k + 1)];
+      mu.noalias() -= st_[static_cast<size_t>(k + 1)].P * *dzn;
       solveEt(s, &mu);
-      (*dy)[static_cast<size_t>(k)] = std::move(mu);
-      dz = std::move(dzn);
+      std::swap(dz, dzn);
     }
   }
 }

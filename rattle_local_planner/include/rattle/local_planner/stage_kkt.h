@@ -68,8 +68,8 @@ class StageKkt {
     Eigen::MatrixXd G;     ///< Fisher rows: 7 x (nz + nv)
     // Factorisation.
     Eigen::PartialPivLU<Eigen::MatrixXd> Elu;  ///< when E_k is not lower triangular
-    bool Etri{false};           ///< E_k lower triangular: solved by sparse substitution
-    std::vector<int> Er, Ec;    ///< its strictly lower nonzeros (row-major order)
+    bool Etri{true};            ///< E_k lower triangular (structurally): solved by sparse substitution
+    std::vector<int> Er, Ec;    ///< its strictly lower structural entries (row-major order)
     std::vector<double> Ev;
     Eigen::VectorXd Ediag;
     Eigen::MatrixXd A, B;  ///< z_{k+1} = A z_k + B v_k + b_k
@@ -78,6 +78,7 @@ class StageKkt {
     Eigen::MatrixXd K;     ///< nv x nz feedback
     Eigen::LLT<Eigen::MatrixXd> Rllt;
     Eigen::MatrixXd Xx, Xy;  ///< the banded part's solution for the border's 7 columns (primal, stage rows)
+    Eigen::MatrixXd Qt, Rt, PA, PB;  ///< factor()'s work matrices (kept: no allocation per factorisation)
   };
   struct IneqRow {
     int row{0};
@@ -113,6 +114,10 @@ class StageKkt {
   Eigen::LLT<Eigen::MatrixXd> Tllt_;  ///< T = M + Gf A^-1 Gf^T
   const double* jvalues_{nullptr};
   mutable std::vector<Eigen::MatrixXd> rx1_, ry1_, dx1_, dy1_;
+  // bandSolve()'s work matrices.
+  mutable std::vector<Eigen::MatrixXd> work_p_, work_kf_, work_b_;
+  mutable Eigen::MatrixXd work_rt_, work_h_, work_dz_[2];
+  std::vector<Eigen::MatrixXd> work_gt_, work_xx_, work_xy_;  ///< factor(): the border's columns
 };
 
 }  // namespace local_planner
