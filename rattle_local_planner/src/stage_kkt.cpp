@@ -290,7 +290,7 @@ bool StageKkt::factor() {
   std::vector<Eigen::MatrixXd>& rx = work_gt_;
   rx.resize(st_.size());
   for (size_t k = 0; k < st_.size(); ++k) rx[k] = st_[k].G.transpose();
-  bandSolve(rx, {}, &work_xx_, &work_xy_);
+  bandSolve(rx, {}, &work_xx_, &work_xy_, &border_work_);
   Eigen::MatrixXd M = Eigen::MatrixXd::Zero(kNf, kNf);
   for (size_t k = 0; k < st_.size(); ++k) {
     std::swap(st_[k].Xx, work_xx_[k]);
@@ -337,25 +337,23 @@ void StageKkt::solveEt(const Stage& s, Eigen::MatrixXd* X) {
 }
 
 void StageKkt::bandSolve(const std::vector<Eigen::MatrixXd>& rx, const std::vector<Eigen::MatrixXd>& ry,
-                         std::vector<Eigen::MatrixXd>* dx, std::vector<Eigen::MatrixXd>* dy) const {
-  // Work matrices are members (same sizes call after call: no allocation); p_k and the feed-forward
-  // kf_k per stage, b_k = E_k^-1 ry_k.
+                         std::vector<Eigen::MatrixXd>* dx, std::vector<Eigen::MatrixXd>* dy, BandWork* w) const {
   const size_t S = st_.size();
   const int cols = static_cast<int>(rx[0].cols());
-  std::vector<Eigen::MatrixXd>& p = work_p_;
-  std::vector<Eigen::MatrixXd>& kf = work_kf_;
-  std::vector<Eigen::MatrixXd>& b = work_b_;
+  std::vector<Eigen::MatrixXd>& p = w->p;
+  std::vector<Eigen::MatrixXd>& kf = w->kf;
+  std::vector<Eigen::MatrixXd>& b = w->b;
   p.resize(S);
   kf.resize(S);
   b.resize(S);
   for (int k = N_; k >= 0; --k) {
     const Stage& s = st_[static_cast<size_t>(k)];
     Eigen::MatrixXd& pk = p[static_cast<size_t>(k)];
-    Eigen::MatrixXd& rt = work_rt_;
+    Eigen::MatrixXd& rt = w->rt;
     pk = -rx[static_cast<size_t>(k)].topRows(s.nz);
     rt = -rx[static_cast<size_t>(k)].bottomRows(s.nv);
     if (k < N_) {
-      Eigen::MatrixXd& h = work_h_;
+      Eigen::MatrixXd& h = w->h;
       h = p[static_cast<size_t>(k + 1)];
       if (!ry.empty()) {
         b[static_cast<size_t>(k)] = ry[static_cast<size_t>(k)];
@@ -377,8 +375,8 @@ void StageKkt::bandSolve(const std::vector<Eigen::MatrixXd>& rx, const std::vect
   }
   dx->resize(S);
   dy->resize(S);
-  Eigen::MatrixXd* dz = &work_dz_[0];
-  Eigen::MatrixXd* dzn = &work_dz_[1];
+  Eigen::MatrixXd* dz = &w->dz[0];
+  Eigen::MatrixXd* dzn = &w->dz[1];
   dz->setZero(st_[0].nz, cols);
   for (int k = 0; k <= N_; ++k) {
     const Stage& s = st_[static_cast<size_t>(k)];
@@ -415,7 +413,7 @@ void StageKkt::solve(const Eigen::VectorXd& rx, const Eigen::VectorXd& ry, Eigen
       ry1_[k] = ry.segment(static_cast<int>(k) * rows_per_stage_, rows_per_stage_);
     }
   }
-  bandSolve(rx1_, ry1_, &dx1_, &dy1_);
+  bandSolve(rx1_, ry1_, &dx1_, &dy1_, &solve_work_);
   Eigen::VectorXd rb(2 * kNf);
   rb.head(kNf) = rx.segment(fisher_var_, kNf);
   rb.tail(kNf) = ry.segment(fisher_row_, kNf);

@@ -21,8 +21,6 @@ class SolveBudget {
   /// Seconds spent since the start, on the budget's clock.
   double elapsed() const { return now() - t0_; }
   bool expired() const { return !(elapsed() < seconds_); }
-  double seconds() const { return seconds_; }
-  BudgetClock clock() const { return clock_; }
 
  private:
   double now() const {

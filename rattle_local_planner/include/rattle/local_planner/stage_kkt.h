@@ -89,10 +89,16 @@ class StageKkt {
   /// E_k^-1 X and E_k^-T X in place.
   static void solveE(const Stage& s, Eigen::MatrixXd* X);
   static void solveEt(const Stage& s, Eigen::MatrixXd* X);
+  /// bandSolve()'s work matrices. One set per kind of call (the border's 7 columns in factor(),
+  /// one column in solve()), so that their sizes stay and nothing is allocated call after call.
+  struct BandWork {
+    std::vector<Eigen::MatrixXd> p, kf, b;  ///< per stage: p_k, the feed-forward kf_k, E_k^-1 ry_k
+    Eigen::MatrixXd rt, h, dz[2];
+  };
   /// Solves the banded part for `cols` right-hand sides: rx per stage (nz + nv rows), ry per stage
   /// rows (34 rows, stages k < N; empty: all zero); returns dx per stage and, for the stage rows, dy.
   void bandSolve(const std::vector<Eigen::MatrixXd>& rx, const std::vector<Eigen::MatrixXd>& ry,
-                 std::vector<Eigen::MatrixXd>* dx, std::vector<Eigen::MatrixXd>* dy) const;
+                 std::vector<Eigen::MatrixXd>* dx, std::vector<Eigen::MatrixXd>* dy, BandWork* w) const;
 
   int n_{0}, m_{0}, N_{0}, rows_per_stage_{0}, fisher_row_{0}, fisher_var_{0};
   std::vector<Stage> st_;
@@ -114,9 +120,8 @@ class StageKkt {
   Eigen::LLT<Eigen::MatrixXd> Tllt_;  ///< T = M + Gf A^-1 Gf^T
   const double* jvalues_{nullptr};
   mutable std::vector<Eigen::MatrixXd> rx1_, ry1_, dx1_, dy1_;
-  // bandSolve()'s work matrices.
-  mutable std::vector<Eigen::MatrixXd> work_p_, work_kf_, work_b_;
-  mutable Eigen::MatrixXd work_rt_, work_h_, work_dz_[2];
+  BandWork border_work_;             ///< factor()'s band solve
+  mutable BandWork solve_work_;      ///< solve()'s
   std::vector<Eigen::MatrixXd> work_gt_, work_xx_, work_xy_;  ///< factor(): the border's columns
 };
 
