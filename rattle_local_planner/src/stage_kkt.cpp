@@ -30,6 +30,11 @@ StageKkt::StageKkt(const PlannerNlp& nlp, const std::vector<char>& fixed, const 
 
   var_stage_.assign(static_cast<size_t>(n_), kFixed);
   var_local_.assign(static_cast<size_t>(n_), -1);
+  // The controls that enter a stage or Fisher row; the others are stage-local (eliminated first).
+  std::vector<char> in_rows(static_cast<size_t>(n_), 0);
+  for (size_t i = 0; i < jrows.size(); ++i) {
+    if (jrows[i] < fisher_row_ + kNf) in_rows[static_cast<size_t>(jcols[i])] = 1;
+  }
   st_.resize(static_cast<size_t>(N_ + 1));
   for (int k = 0; k <= N_; ++k) {
     Stage& s = st_[static_cast<size_t>(k)];
@@ -43,18 +48,27 @@ StageKkt::StageKkt(const PlannerNlp& nlp, const std::vector<char>& fixed, const 
       for (int i = 0; i < kZ; ++i) s.var.push_back(b + i);
     }
     s.nz = static_cast<int>(s.var.size());
+    std::vector<int> controls;
     for (int i = kZ; i < PlannerNlp::kBlock; ++i) {
-      if (!fixed[static_cast<size_t>(b + i)]) s.var.push_back(b + i);
+      if (!fixed[static_cast<size_t>(b + i)]) controls.push_back(b + i);
     }
     if (k >= 1) {
       for (int j = 0; j < nlp.numObstacles(); ++j) {
         for (int i = 0; i < 3; ++i) {
           const int v = nlp.normalIndex(k, j) + i;
-          if (!fixed[static_cast<size_t>(v)]) s.var.push_back(v);
+          if (!fixed[static_cast<size_t>(v)]) controls.push_back(v);
         }
       }
     }
+    for (int v : controls) {
+      if (in_rows[static_cast<size_t>(v)]) s.var.push_back(v);
+    }
+    s.nd = static_cast<int>(s.var.size()) - s.nz;
+    for (int v : controls) {
+      if (!in_rows[static_cast<size_t>(v)]) s.var.push_back(v);
+    }
     s.nv = static_cast<int>(s.var.size()) - s.nz;
+    s.nl = s.nv - s.nd;
     for (size_t l = 0; l < s.var.size(); ++l) {
       var_stage_[static_cast<size_t>(s.var[l])] = k;
       var_local_[static_cast<size_t>(s.var[l])] = static_cast<int>(l);
@@ -160,6 +174,64 @@ StageKkt::StageKkt(const PlannerNlp& nlp, const std::vector<char>& fixed, const 
     const Eigen::MatrixXd& M = rs == kBorderStage ? Hff_ : st_[static_cast<size_t>(rs)].H;
     hdst_[i] = Dst{rs, 0, flatIndex(M, rl, cl), rl == cl ? -1 : flatIndex(M, cl, rl)};
   }
+  // The stage-local variables' couplings (Hessian entries and inequality rows inside the stage).
+  {
+    std::vector<std::vector<char>> coupled(st_.size());
+    for (size_t k = 0; k < st_.size(); ++k) coupled[k].assign(static_cast<size_t>(st_[k].nz + st_[k].nd), 0);
+    auto mark = [&](int k, int a, int b) {  // local indices a, b of stage k
+      const Stage& s = st_[static_cast<size_t>(k)];
+      const int nc = s.nz + s.nd;
+      if (a >= nc && b < nc) coupled[static_cast<size_t>(k)][static_cast<size_t>(b)] = 1;
+      if (b >= nc && a < nc) coupled[static_cast<size_t>(k)][static_cast<size_t>(a)] = 1;
+    };
+    for (size_t i = 0; i < hrows.size(); ++i) {
+      const int rs = var_stage_[static_cast<size_t>(hrows[i])];
+      if (rs < 0 || rs != var_stage_[static_cast<size_t>(hcols[i])]) continue;
+      mark(rs, var_local_[static_cast<size_t>(hrows[i])], var_local_[static_cast<size_t>(hcols[i])]);
+    }
+    for (const IneqRow& row : ineq_) {
+      for (int a : row.local) {
+        for (int b : row.local) mark(row.stage, a, b);
+      }
+    }
+    for (size_t k = 0; k < st_.size(); ++k) {
+      Stage& s = st_[k];
+      if (s.nl == 0) continue;
+      for (int a = 0; a < s.nz + s.nd; ++a) {
+        if (coupled[k][static_cast<size_t>(a)]) s.lc.push_back(a);
+      }
+      s.Cl = Eigen::MatrixXd::Zero(s.nl, static_cast<int>(s.lc.size()));
+    }
+  }
+  // A_k = -E_k^-1 Jc_k's structure (z_{k+1} in the same order as z_k): the largest top-right block
+  // that is zero in it, A_k = [A_aa 0; A_ba A_bb], if there is one.
+  for (int k = 1; k < N_; ++k) {
+    Stage& s = st_[static_cast<size_t>(k)];
+    if (!s.Etri || s.nz != static_cast<int>(s.E.rows())) continue;
+    const int nz = s.nz;
+    std::vector<std::vector<char>> pat(static_cast<size_t>(nz), std::vector<char>(static_cast<size_t>(nz), 0));
+    for (const Dst& d : jdst_) {
+      if (d.mat != 1 || d.where != k) continue;
+      const int r = d.flat % static_cast<int>(s.Jc.rows()), c = d.flat / static_cast<int>(s.Jc.rows());
+      if (c < nz) pat[static_cast<size_t>(r)][static_cast<size_t>(c)] = 1;
+    }
+    for (size_t e = 0; e < s.Er.size(); ++e) {  // forward substitution, rows in increasing order
+      auto& row = pat[static_cast<size_t>(s.Er[e])];
+      const auto& src = pat[static_cast<size_t>(s.Ec[e])];
+      for (int c = 0; c < nz; ++c) row[static_cast<size_t>(c)] |= src[static_cast<size_t>(c)];
+    }
+    long best = 0;
+    for (int p = 1; p < nz; ++p) {
+      bool zero = true;
+      for (int r = 0; r < p && zero; ++r) {
+        for (int c = p; c < nz && zero; ++c) zero = pat[static_cast<size_t>(r)][static_cast<size_t>(c)] == 0;
+      }
+      if (zero && static_cast<long>(p) * (nz - p) > best) {
+        best = static_cast<long>(p) * (nz - p);
+        s.split = p;
+      }
+    }
+  }
   rx1_.resize(st_.size());
   ry1_.resize(st_.size());
 }
@@ -231,13 +303,34 @@ bool StageKkt::definiteOn(const std::vector<char>& mask) const {
 bool StageKkt::factor() {
   for (int k = N_; k >= 0; --k) {
     Stage& s = st_[static_cast<size_t>(k)];
-    const int nz = s.nz, nv = s.nv;
+    const int nz = s.nz, nd = s.nd, nl = s.nl, nc = nz + nd;
+    // The stage-local variables first: R_ll must be positive definite (else the inertia is wrong),
+    // and H on (z, vd) becomes H - C^T R_ll^-1 C, C = H(l, (z, vd)) (nonzero on the lc columns only).
+    s.Hc = s.H.topLeftCorner(nc, nc);
+    if (nl > 0) {
+      s.Lllt.compute(s.H.bottomRightCorner(nl, nl));
+      if (s.Lllt.info() != Eigen::Success) return false;
+      const auto L = s.Lllt.matrixLLT();
+      for (int i = 0; i < nl; ++i) {
+        if (!(L(i, i) > 1e-150) || !std::isfinite(L(i, i))) return false;
+      }
+      const int nlc = static_cast<int>(s.lc.size());
+      for (int a = 0; a < nlc; ++a) s.Cl.col(a) = s.H.block(nc, s.lc[static_cast<size_t>(a)], nl, 1);
+      s.Yl = s.Cl;
+      s.Lllt.matrixL().solveInPlace(s.Yl);
+      s.Gl.noalias() = s.Yl.transpose() * s.Yl;
+      for (int a = 0; a < nlc; ++a) {
+        for (int b = 0; b < nlc; ++b) s.Hc(s.lc[static_cast<size_t>(a)], s.lc[static_cast<size_t>(b)]) -= s.Gl(a, b);
+      }
+      s.Wl = s.Yl;
+      s.Lllt.matrixU().solveInPlace(s.Wl);
+    }
     // Work matrices kept in the stage: same sizes every factorisation, so no allocation.
     Eigen::MatrixXd& Qt = s.Qt;
     Eigen::MatrixXd& Rt = s.Rt;
-    Qt = s.H.topLeftCorner(nz, nz);
-    s.St = s.H.bottomLeftCorner(nv, nz);
-    Rt = s.H.bottomRightCorner(nv, nv);
+    Qt = s.Hc.topLeftCorner(nz, nz);
+    s.St = s.Hc.bottomLeftCorner(nd, nz);
+    Rt = s.Hc.bottomRightCorner(nd, nd);
     if (k < N_) {
       // E_k (structure from the constructor): its strictly lower values, or a dense LU.
       s.Ediag = s.E.diagonal();
@@ -251,31 +344,47 @@ bool StageKkt::factor() {
       }
       s.A = -s.Jc.leftCols(nz);
       solveE(s, &s.A);
-      s.B = -s.Jc.rightCols(nv);
+      s.B = -s.Jc.middleCols(nz, nd);
       solveE(s, &s.B);
       const Eigen::MatrixXd& Pn = st_[static_cast<size_t>(k + 1)].P;
-      s.PA.noalias() = Pn * s.A;
+      const int p = s.split, q = nz - p;
+      if (p > 0) {
+        // A = [A_aa 0; A_ba A_bb]: P A and A^T P A without the zero block (A^T P A symmetric).
+        s.PA.resize(Pn.rows(), nz);
+        s.PA.leftCols(p).noalias() = Pn * s.A.leftCols(p);
+        s.PA.rightCols(q).noalias() = Pn.rightCols(q) * s.A.bottomRightCorner(q, q);
+        Qt.topLeftCorner(p, p).noalias() += s.A.leftCols(p).transpose() * s.PA.leftCols(p);
+        Qt.bottomRows(q).noalias() += s.A.bottomRightCorner(q, q).transpose() * s.PA.bottomRows(q);
+        Qt.topRightCorner(p, q) = Qt.bottomLeftCorner(q, p).transpose();
+      } else {
+        s.PA.noalias() = Pn * s.A;
+        Qt.noalias() += s.A.transpose() * s.PA;
+      }
       s.PB.noalias() = Pn * s.B;
-      Qt.noalias() += s.A.transpose() * s.PA;
       s.St.noalias() += s.B.transpose() * s.PA;
       Rt.noalias() += s.B.transpose() * s.PB;
     }
-    if (nv > 0) {
+    if (nd > 0) {
       s.Rllt.compute(Rt);
       if (s.Rllt.info() != Eigen::Success) return false;
       const auto L = s.Rllt.matrixLLT();
-      for (int i = 0; i < nv; ++i) {
+      for (int i = 0; i < nd; ++i) {
         if (!(L(i, i) > 1e-150) || !std::isfinite(L(i, i))) return false;
       }
-      // Stage 0 has no free z (x_0 is fixed): an empty K, not a solve with zero columns (Eigen's
-      // triangular solve then binds a reference to the empty matrix's null data; UBSan, make sanitize).
+      // P = Q - S^T R^-1 S = Q - Y^T Y with Y = L^-1 S; K = -R^-1 S = -L^-T Y. Stage 0 has no free z
+      // (x_0 is fixed): an empty K, not a solve with zero columns (Eigen's triangular solve then
+      // binds a reference to the empty matrix's null data; UBSan, make sanitize).
       if (nz > 0) {
-        s.K = -s.Rllt.solve(s.St);
+        s.Y = s.St;
+        s.Rllt.matrixL().solveInPlace(s.Y);
+        s.P = Qt;
+        s.P.noalias() -= s.Y.transpose() * s.Y;
+        s.K = -s.Y;
+        s.Rllt.matrixU().solveInPlace(s.K);
       } else {
-        s.K.resize(nv, 0);
+        s.K.resize(nd, 0);
+        s.P = Qt;
       }
-      s.P = Qt;
-      s.P.noalias() += s.St.transpose() * s.K;
     } else {
       s.K.resize(0, nz);
       s.P = Qt;
@@ -343,15 +452,34 @@ void StageKkt::bandSolve(const std::vector<Eigen::MatrixXd>& rx, const std::vect
   std::vector<Eigen::MatrixXd>& p = w->p;
   std::vector<Eigen::MatrixXd>& kf = w->kf;
   std::vector<Eigen::MatrixXd>& b = w->b;
+  std::vector<Eigen::MatrixXd>& tl = w->tl;
   p.resize(S);
   kf.resize(S);
   b.resize(S);
+  tl.resize(S);
   for (int k = N_; k >= 0; --k) {
     const Stage& s = st_[static_cast<size_t>(k)];
+    const int nz = s.nz, nd = s.nd, nl = s.nl;
+    const Eigen::MatrixXd& r = rx[static_cast<size_t>(k)];
     Eigen::MatrixXd& pk = p[static_cast<size_t>(k)];
     Eigen::MatrixXd& rt = w->rt;
-    pk = -rx[static_cast<size_t>(k)].topRows(s.nz);
-    rt = -rx[static_cast<size_t>(k)].bottomRows(s.nv);
+    pk = -r.topRows(nz);
+    rt = -r.middleRows(nz, nd);
+    if (nl > 0) {
+      // The stage-local rows: r_(z, vd) - C^T R_ll^-1 r_l is what the recursion solves.
+      Eigen::MatrixXd& t = tl[static_cast<size_t>(k)];
+      t = r.bottomRows(nl);
+      s.Lllt.solveInPlace(t);
+      w->corr.noalias() = s.Cl.transpose() * t;
+      for (size_t a = 0; a < s.lc.size(); ++a) {
+        const int i = s.lc[a];
+        if (i < nz) {
+          pk.row(i) += w->corr.row(static_cast<int>(a));
+        } else {
+          rt.row(i - nz) += w->corr.row(static_cast<int>(a));
+        }
+      }
+    }
     if (k < N_) {
       Eigen::MatrixXd& h = w->h;
       h = p[static_cast<size_t>(k + 1)];
@@ -360,11 +488,17 @@ void StageKkt::bandSolve(const std::vector<Eigen::MatrixXd>& rx, const std::vect
         solveE(s, &b[static_cast<size_t>(k)]);
         h.noalias() += st_[static_cast<size_t>(k + 1)].P * b[static_cast<size_t>(k)];
       }
-      pk.noalias() += s.A.transpose() * h;
+      const int sp = s.split, q = nz - sp;
+      if (sp > 0) {
+        pk.topRows(sp).noalias() += s.A.leftCols(sp).transpose() * h;
+        pk.bottomRows(q).noalias() += s.A.bottomRightCorner(q, q).transpose() * h.bottomRows(q);
+      } else {
+        pk.noalias() += s.A.transpose() * h;
+      }
       rt.noalias() += s.B.transpose() * h;
     }
     Eigen::MatrixXd& kfk = kf[static_cast<size_t>(k)];
-    if (s.nv > 0) {
+    if (nd > 0) {
       kfk = rt;
       s.Rllt.solveInPlace(kfk);
       kfk = -kfk;
@@ -380,19 +514,33 @@ void StageKkt::bandSolve(const std::vector<Eigen::MatrixXd>& rx, const std::vect
   dz->setZero(st_[0].nz, cols);
   for (int k = 0; k <= N_; ++k) {
     const Stage& s = st_[static_cast<size_t>(k)];
+    const int nz = s.nz, nd = s.nd, nl = s.nl;
     Eigen::MatrixXd& out = (*dx)[static_cast<size_t>(k)];
-    out.resize(s.nz + s.nv, cols);
-    out.topRows(s.nz) = *dz;
-    out.bottomRows(s.nv) = kf[static_cast<size_t>(k)];
-    if (s.nv > 0) out.bottomRows(s.nv).noalias() += s.K * *dz;
+    out.resize(nz + s.nv, cols);
+    out.topRows(nz) = *dz;
+    out.middleRows(nz, nd) = kf[static_cast<size_t>(k)];
+    if (nd > 0) out.middleRows(nz, nd).noalias() += s.K * *dz;
+    if (nl > 0) {
+      // The stage-local variables: R_ll^-1 (r_l - C d_(z, vd)).
+      w->g.resize(static_cast<int>(s.lc.size()), cols);
+      for (size_t a = 0; a < s.lc.size(); ++a) w->g.row(static_cast<int>(a)) = out.row(s.lc[a]);
+      out.bottomRows(nl) = tl[static_cast<size_t>(k)];
+      out.bottomRows(nl).noalias() -= s.Wl * w->g;
+    }
     if (k < N_) {
       if (ry.empty()) {
         dzn->setZero(s.A.rows(), cols);
       } else {
         *dzn = b[static_cast<size_t>(k)];
       }
-      dzn->noalias() += s.A * *dz;
-      dzn->noalias() += s.B * out.bottomRows(s.nv);
+      const int sp = s.split, q = nz - sp;
+      if (sp > 0) {
+        dzn->noalias() += s.A.leftCols(sp) * dz->topRows(sp);
+        dzn->bottomRows(q).noalias() += s.A.bottomRightCorner(q, q) * dz->bottomRows(q);
+      } else {
+        dzn->noalias() += s.A * *dz;
+      }
+      dzn->noalias() += s.B * out.middleRows(nz, nd);
       // Multipliers of the stage rows: mu_k = -(P_{k+1} dz_{k+1} + p_{k+1}), dy_k = E_k^-T mu_k.
       Eigen::MatrixXd& mu = (*dy)[static_cast<size_t>(k)];
       mu = -p[static_cast<size_t>(k + 1)];

@@ -175,7 +175,22 @@ struct StructuredSession::Impl {
     for (size_t i = 0; i < jv.size(); ++i) jv[i] *= g(jr[i]) / d(jc[i]);
   }
   void hessian(const Eigen::VectorXd& x, const Eigen::VectorXd& y) {
-    const Eigen::VectorXd lam = y.cwiseProduct(g);
+    Eigen::VectorXd lam = y.cwiseProduct(g);
+    // A one-sided inequality row's multiplier has one sign at a KKT point (y = v_U - v_L): <= 0 on a
+    // row bounded below, >= 0 on one bounded above. Away from it the Newton steps can give it the
+    // other sign, and the row's curvature then enters the Hessian with the wrong sign: on the
+    // separation rows and |n|^2 <= 1 (convex in n with the right sign) it made the separating
+    // directions n swing through the obstacle and back for tens of iterations. So the Hessian takes
+    // such a multiplier as 0 (the step only: the KKT conditions, and the Hessian at the solution,
+    // are unchanged). Measured on the bench (median / p95 ms, median / max iterations): cold
+    // 69 / 194 ms, 23 / 77 -> 49 / 119 ms, 17 / 63; warm 21.0 / 40.6 ms, 8 / 18 unchanged;
+    // overlap 31.9 / 76.9 ms, 13 / 39 -> 29.7 / 61.5 ms, 12 / 39.
+    for (int r = 0; r < m; ++r) {
+      if (!ineq[static_cast<size_t>(r)]) continue;
+      const bool lo = hasSL[static_cast<size_t>(r)] != 0, up = hasSU[static_cast<size_t>(r)] != 0;
+      if (lo && !up) lam(r) = std::min(lam(r), 0.0);
+      if (up && !lo) lam(r) = std::max(lam(r), 0.0);
+    }
     nlp->hessian(unscaled(x).data(), 1.0, lam.data(), nullptr, nullptr, hv.data());
     for (size_t i = 0; i < hv.size(); ++i) hv[i] /= d(hr[i]) * d(hc[i]);
   }

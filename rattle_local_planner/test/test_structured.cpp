@@ -112,11 +112,21 @@ TEST_F(StructuredTest, StageKktSolvesTheKktSystemAndDetectsItsInertia) {
   for (int r = 0; r < m; ++r) lambda(r) = 1e-2 * nd(rng);
   nlp.jacobian(w.data(), nullptr, nullptr, jv.data());
   int checked_true = 0, checked_false = 0;
-  for (double shift : {10.0, 1e3, -50.0, 1e-3}) {
-    // The Lagrangian's Hessian at random multipliers plus a diagonal `shift` (negative: wrong inertia).
+  // The separating directions (stage-local: StageKkt eliminates them inside their stage first).
+  std::vector<char> is_normal(static_cast<size_t>(n), 0);
+  for (int i = nlp.normalIndex(1, 0); i < n; ++i) is_normal[static_cast<size_t>(i)] = 1;
+  struct Shift {
+    double all, normals;  // added to the diagonal of every variable, and of the directions on top
+  };
+  for (const Shift sh : {Shift{10.0, 0.0}, Shift{1e3, 0.0}, Shift{-50.0, 0.0}, Shift{1e-3, 0.0}, Shift{10.0, -1e3}}) {
+    const double shift = sh.all;
+    // The Lagrangian's Hessian at random multipliers plus a diagonal `shift` (negative: wrong
+    // inertia); the last case is wrong on the directions' block alone.
     nlp.hessian(w.data(), 1.0, lambda.data(), nullptr, nullptr, hv.data());
     Eigen::VectorXd dx(n), ds(m);
-    for (int i = 0; i < n; ++i) dx(i) = fixed[static_cast<size_t>(i)] ? 0.0 : shift + std::abs(nd(rng));
+    for (int i = 0; i < n; ++i) {
+      dx(i) = fixed[static_cast<size_t>(i)] ? 0.0 : shift + std::abs(nd(rng)) + (is_normal[static_cast<size_t>(i)] ? sh.normals : 0.0);
+    }
     for (int r = 0; r < m; ++r) ds(r) = eq[static_cast<size_t>(r)] ? 0.0 : std::abs(nd(rng));
     kkt.assemble(hv.data(), jv.data(), dx, ds);
     const bool ok = kkt.factor();
@@ -125,9 +135,9 @@ TEST_F(StructuredTest, StageKktSolvesTheKktSystemAndDetectsItsInertia) {
     int pos = 0, neg = 0;
     for (int i = 0; i < eig.eigenvalues().size(); ++i) (eig.eigenvalues()(i) > 0 ? pos : neg) += 1;
     const bool dense_ok = pos == static_cast<int>(dense.var.size()) && neg == static_cast<int>(dense.row.size());
-    EXPECT_EQ(ok, dense_ok) << "shift " << shift << ": dense inertia (" << pos << ", " << neg << ")";
+    EXPECT_EQ(ok, dense_ok) << "shift " << shift << " (directions " << sh.normals << "): dense inertia (" << pos << ", " << neg << ")";
     (ok ? checked_true : checked_false) += 1;
-    std::printf("shift %g: structured %s, dense inertia (%d, %d) for (%zu, %zu)\n", shift, ok ? "right" : "wrong", pos, neg,
+    std::printf("shift %g (directions %g): structured %s, dense inertia (%d, %d) for (%zu, %zu)\n", shift, sh.normals, ok ? "right" : "wrong", pos, neg,
                 dense.var.size(), dense.row.size());
     if (!ok) continue;
     Eigen::VectorXd rx = Eigen::VectorXd::Zero(n), ry = Eigen::VectorXd::Zero(m);

@@ -12,11 +12,15 @@
 /// The stage equality rows k give z_{k+1} = A_k z_k + B_k v_k + b_k (their z_{k+1} block E_k is
 /// invertible), so the banded part is solved by a Riccati recursion over the stages (backward:
 /// cost-to-go P_k; forward: the step), and the border by a Schur complement (the banded part solved
-/// for the border's 7 columns, then a dense 14 x 14 system).
+/// for the border's 7 columns, then a dense 14 x 14 system). The stage-local variables that enter
+/// no stage or Fisher row (the separating directions) are eliminated inside their stage before the
+/// recursion (a Schur complement on their block R_ll), so that the recursion's controls are the
+/// inputs alone; and the recursion skips A_k's structurally zero block (the rigid-body step does not
+/// depend on the information states).
 ///
 /// Inertia: the system has the inertia an interior-point method needs (n positive, m negative
 /// eigenvalues) iff every stage's reduced Hessian R_k + B_k^T P_{k+1} B_k is positive definite
-/// (Cholesky succeeds) and the 14 x 14 border Schur complement has 7 positive and 7 negative
+/// (Cholesky succeeds; checked as R_ll and then the Schur complement of R_ll in it, Haynsworth) and the 14 x 14 border Schur complement has 7 positive and 7 negative
 /// eigenvalues (Haynsworth; checked as two 7 x 7 Cholesky factorisations, see factor()).
 /// factor() reports whether it has; the caller then adds delta_w.
 ///
@@ -60,25 +64,36 @@ class StageKkt {
 
  private:
   struct Stage {
-    std::vector<int> var;  ///< global variable of each local index: z part (nz) then v part (nv)
-    int nz{0}, nv{0};
+    /// Global variable of each local index: z part (nz), then the controls that enter a stage or
+    /// Fisher row (nd), then the stage-local ones that enter neither (nl: the separating directions,
+    /// coupled to the rest of the stage through the Hessian and the inequality rows only).
+    std::vector<int> var;
+    int nz{0}, nv{0}, nd{0}, nl{0};  ///< nv = nd + nl
     Eigen::MatrixXd H;     ///< (nz + nv)^2: [Q S^T; S R]
-    Eigen::MatrixXd Jc;    ///< stage rows k < N: 34 x (nz + nv) on (z_k, v_k)
+    Eigen::MatrixXd Jc;    ///< stage rows k < N: 34 x (nz + nv) on (z_k, v_k) (zero on the nl columns)
     Eigen::MatrixXd E;     ///< stage rows k < N: 34 x 34 on z_{k+1}
-    Eigen::MatrixXd G;     ///< Fisher rows: 7 x (nz + nv)
+    Eigen::MatrixXd G;     ///< Fisher rows: 7 x (nz + nv) (zero on the nl columns)
+    /// A_k's structurally zero top-right block: z_{k+1}'s first `split` entries depend on z_k's first
+    /// `split` only (the rigid-body state does not depend on the information states); 0: none.
+    int split{0};
+    /// The (z, vd) local indices that the stage-local variables couple to (Hessian or inequality rows).
+    std::vector<int> lc;
     // Factorisation.
+    Eigen::LLT<Eigen::MatrixXd> Lllt;  ///< R_ll, the stage-local block
+    Eigen::MatrixXd Cl, Yl, Wl, Gl;    ///< C = H(l, lc); Y = L_ll^-1 C; W = R_ll^-1 C; Y^T Y
+    Eigen::MatrixXd Hc;                ///< (nz + nd)^2: H on (z, vd) with the stage-local variables eliminated
     Eigen::PartialPivLU<Eigen::MatrixXd> Elu;  ///< when E_k is not lower triangular
     bool Etri{true};            ///< E_k lower triangular (structurally): solved by sparse substitution
     std::vector<int> Er, Ec;    ///< its strictly lower structural entries (row-major order)
     std::vector<double> Ev;
     Eigen::VectorXd Ediag;
-    Eigen::MatrixXd A, B;  ///< z_{k+1} = A z_k + B v_k + b_k
+    Eigen::MatrixXd A, B;  ///< z_{k+1} = A z_k + B vd_k + b_k
     Eigen::MatrixXd P;     ///< cost-to-go Hessian of z_k
-    Eigen::MatrixXd St;    ///< nv x nz
-    Eigen::MatrixXd K;     ///< nv x nz feedback
+    Eigen::MatrixXd St;    ///< nd x nz
+    Eigen::MatrixXd K;     ///< nd x nz feedback
     Eigen::LLT<Eigen::MatrixXd> Rllt;
     Eigen::MatrixXd Xx, Xy;  ///< the banded part's solution for the border's 7 columns (primal, stage rows)
-    Eigen::MatrixXd Qt, Rt, PA, PB;  ///< factor()'s work matrices (kept: no allocation per factorisation)
+    Eigen::MatrixXd Qt, Rt, PA, PB, Y;  ///< factor()'s work matrices (kept: no allocation per factorisation)
   };
   struct IneqRow {
     int row{0};
@@ -92,8 +107,8 @@ class StageKkt {
   /// bandSolve()'s work matrices. One set per kind of call (the border's 7 columns in factor(),
   /// one column in solve()), so that their sizes stay and nothing is allocated call after call.
   struct BandWork {
-    std::vector<Eigen::MatrixXd> p, kf, b;  ///< per stage: p_k, the feed-forward kf_k, E_k^-1 ry_k
-    Eigen::MatrixXd rt, h, dz[2];
+    std::vector<Eigen::MatrixXd> p, kf, b, tl;  ///< per stage: p_k, the feed-forward kf_k, E_k^-1 ry_k, R_ll^-1 r_l
+    Eigen::MatrixXd rt, h, corr, g, dz[2];
   };
   /// Solves the banded part for `cols` right-hand sides: rx per stage (nz + nv rows), ry per stage
   /// rows (34 rows, stages k < N; empty: all zero); returns dx per stage and, for the stage rows, dy.

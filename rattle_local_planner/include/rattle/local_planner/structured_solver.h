@@ -10,7 +10,8 @@
 /// corrections, and the inertia correction delta_w (the Riccati recursion tells when a stage's
 /// reduced Hessian is not positive definite). At every trial point the 7 Fisher entries are set to
 /// the values their definition rows ask for (the rows are linear in them), so that those rows, the
-/// most non-linear ones, never drive the filter. It works on the NLP scaled like the Ipopt session's cold slot
+/// most non-linear ones, never drive the filter. The Hessian takes a one-sided inequality row's
+/// multiplier of the wrong sign as zero (the step changes, the KKT point does not). It works on the NLP scaled like the Ipopt session's cold slot
 /// (PlannerNlp::variableScaling / constraintScaling). The same interface as IpoptSession
 /// (ipopt_session.h): prepare() then solve(); not thread-safe. SolveResult::kkt_error is the
 /// unscaled overall NLP error (dual infeasibility, constraint violation, complementarity) as Ipopt
