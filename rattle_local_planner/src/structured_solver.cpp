@@ -129,7 +129,13 @@ struct StructuredSession::Impl {
     classify(cl, cu, g, &eq, &hasSL, &hasSU, &gl, &gu);
     ineq.resize(eq.size());
     for (size_t r = 0; r < eq.size(); ++r) ineq[r] = !eq[r];
+    // The scaled NLP's Jacobian and Hessian entries: the unscaled ones times these (no division per entry).
+    jscale.resize(jr.size());
+    for (size_t i = 0; i < jr.size(); ++i) jscale[i] = g(jr[i]) / d(jc[i]);
+    hscale.resize(hr.size());
+    for (size_t i = 0; i < hr.size(); ++i) hscale[i] = 1.0 / (d(hr[i]) * d(hc[i]));
   }
+  std::vector<double> jscale, hscale;
 
   /// Equal bounds (fixed variables, equality rows), finite lower and upper bounds (when not equal)
   /// and the scaled bounds.
@@ -172,7 +178,7 @@ struct StructuredSession::Impl {
   }
   void jacobian(const Eigen::VectorXd& x) {
     nlp->jacobian(unscaled(x).data(), nullptr, nullptr, jv.data());
-    for (size_t i = 0; i < jv.size(); ++i) jv[i] *= g(jr[i]) / d(jc[i]);
+    for (size_t i = 0; i < jv.size(); ++i) jv[i] *= jscale[i];
   }
   void hessian(const Eigen::VectorXd& x, const Eigen::VectorXd& y) {
     Eigen::VectorXd lam = y.cwiseProduct(g);
@@ -192,7 +198,7 @@ struct StructuredSession::Impl {
       if (up && !lo) lam(r) = std::max(lam(r), 0.0);
     }
     nlp->hessian(unscaled(x).data(), 1.0, lam.data(), nullptr, nullptr, hv.data());
-    for (size_t i = 0; i < hv.size(); ++i) hv[i] /= d(hr[i]) * d(hc[i]);
+    for (size_t i = 0; i < hv.size(); ++i) hv[i] *= hscale[i];
   }
   // J^T y (free variables only) and J dx.
   void jacT(const Eigen::VectorXd& y, Eigen::VectorXd* out) const {
