@@ -13,6 +13,13 @@ namespace {
 constexpr int kBorderStage = -2;
 constexpr int kFixed = -1;
 constexpr int kIneq = -3;
+// Dst::mat: the matrix an entry goes to.
+constexpr int kMatH = 0;
+constexpr int kMatA = 1;       // -Jc on z_k
+constexpr int kMatElower = 2;  // E_k's strictly lower entries (Ev)
+constexpr int kMatG = 3;       // Fisher rows
+constexpr int kMatB = 4;       // -Jc on vd_k
+constexpr int kMatEdiag = 5;   // E_k's diagonal
 int flatIndex(const Eigen::MatrixXd& M, int r, int c) { return r + c * static_cast<int>(M.rows()); }
 }  // namespace
 
@@ -77,8 +84,9 @@ StageKkt::StageKkt(const PlannerNlp& nlp, const std::vector<char>& fixed, const 
     s.H = Eigen::MatrixXd::Zero(nk, nk);
     s.G = Eigen::MatrixXd::Zero(kNf, nk);
     if (k < N_) {
-      s.Jc = Eigen::MatrixXd::Zero(rows_per_stage_, nk);
-      s.E = Eigen::MatrixXd::Zero(rows_per_stage_, kZ);
+      s.A = Eigen::MatrixXd::Zero(rows_per_stage_, s.nz);
+      s.B = Eigen::MatrixXd::Zero(rows_per_stage_, s.nd);
+      s.Ediag = Eigen::VectorXd::Zero(rows_per_stage_);
     }
   }
   for (int q = 0; q < kNf; ++q) {
@@ -110,19 +118,22 @@ StageKkt::StageKkt(const PlannerNlp& nlp, const std::vector<char>& fixed, const 
       const int rl = r - k * rows_per_stage_;
       if (!equality[static_cast<size_t>(r)]) fail("a stage row is not an equality");
       Stage& s = st_[static_cast<size_t>(k)];
-      if (cs == k) {
-        d = Dst{k, 1, flatIndex(s.Jc, rl, cl), -1};
+      if (cs == k && cl < s.nz) {
+        d = Dst{k, kMatA, flatIndex(s.A, rl, cl), -1};
+      } else if (cs == k && cl < s.nz + s.nd) {
+        d = Dst{k, kMatB, flatIndex(s.B, rl, cl - s.nz), -1};
       } else if (cs == k + 1 && cl < st_[static_cast<size_t>(k + 1)].nz) {
-        d = Dst{k, 2, flatIndex(s.E, rl, cl), -1};
+        if (cl > rl) fail("stage row " + std::to_string(r) + ": E_k is not lower triangular");
+        d = cl == rl ? Dst{k, kMatEdiag, rl, -1} : Dst{k, kMatElower, rl, cl};  // (row, column): Ev's index below
       } else {
         fail("stage row " + std::to_string(r) + " reaches beyond stages k, k + 1");
       }
     } else if (r < fisher_row_ + kNf) {
       const int q = r - fisher_row_;
       if (cs == kBorderStage) {
-        d = Dst{kBorderStage, 3, flatIndex(Gf_, q, cl), -1};
+        d = Dst{kBorderStage, kMatG, flatIndex(Gf_, q, cl), -1};
       } else {
-        d = Dst{cs, 3, flatIndex(st_[static_cast<size_t>(cs)].G, q, cl), -1};
+        d = Dst{cs, kMatG, flatIndex(st_[static_cast<size_t>(cs)].G, q, cl), -1};
       }
     } else {
       if (equality[static_cast<size_t>(r)]) fail("equality row " + std::to_string(r) + " outside the stage and Fisher rows");
@@ -140,16 +151,12 @@ StageKkt::StageKkt(const PlannerNlp& nlp, const std::vector<char>& fixed, const 
     }
   }
   // E_k's structure, fixed by the Jacobian's: lower triangular (the identity but for the velocity
-  // information rows' -b_k on v_{k+1}) is solved by substitution over its strictly lower entries,
-  // in row order; anything else by a dense LU.
+  // information rows' -b_k on v_{k+1}), solved by substitution over its strictly lower entries in
+  // row order.
   {
     std::vector<std::vector<std::pair<int, int>>> lower(st_.size());
     for (const Dst& d : jdst_) {
-      if (d.mat != 2) continue;
-      Stage& s = st_[static_cast<size_t>(d.where)];
-      const int r = d.flat % static_cast<int>(s.E.rows()), c = d.flat / static_cast<int>(s.E.rows());
-      if (c > r) s.Etri = false;
-      if (c < r) lower[static_cast<size_t>(d.where)].emplace_back(r, c);
+      if (d.mat == kMatElower) lower[static_cast<size_t>(d.where)].emplace_back(d.flat, d.mirror);
     }
     for (size_t k = 0; k < st_.size(); ++k) {
       auto& l = lower[k];
@@ -162,6 +169,12 @@ StageKkt::StageKkt(const PlannerNlp& nlp, const std::vector<char>& fixed, const 
       }
       s.Ev.assign(s.Er.size(), 0.0);
     }
+    for (Dst& d : jdst_) {
+      if (d.mat != kMatElower) continue;
+      const auto& l = lower[static_cast<size_t>(d.where)];
+      d.flat = static_cast<int>(std::lower_bound(l.begin(), l.end(), std::make_pair(d.flat, d.mirror)) - l.begin());
+      d.mirror = -1;
+    }
   }
   // Hessian entries.
   hdst_.resize(hrows.size());
@@ -172,7 +185,7 @@ StageKkt::StageKkt(const PlannerNlp& nlp, const std::vector<char>& fixed, const 
     if (rs != cs) fail("Hessian entry (" + std::to_string(r) + ", " + std::to_string(c) + ") couples two stages");
     const int rl = var_local_[static_cast<size_t>(r)], cl = var_local_[static_cast<size_t>(c)];
     const Eigen::MatrixXd& M = rs == kBorderStage ? Hff_ : st_[static_cast<size_t>(rs)].H;
-    hdst_[i] = Dst{rs, 0, flatIndex(M, rl, cl), rl == cl ? -1 : flatIndex(M, cl, rl)};
+    hdst_[i] = Dst{rs, kMatH, flatIndex(M, rl, cl), rl == cl ? -1 : flatIndex(M, cl, rl)};
   }
   // The stage-local variables' couplings (Hessian entries and inequality rows inside the stage).
   {
@@ -207,13 +220,13 @@ StageKkt::StageKkt(const PlannerNlp& nlp, const std::vector<char>& fixed, const 
   // that is zero in it, A_k = [A_aa 0; A_ba A_bb], if there is one.
   for (int k = 1; k < N_; ++k) {
     Stage& s = st_[static_cast<size_t>(k)];
-    if (!s.Etri || s.nz != static_cast<int>(s.E.rows())) continue;
+    if (s.nz != static_cast<int>(s.A.rows())) continue;
     const int nz = s.nz;
     std::vector<std::vector<char>> pat(static_cast<size_t>(nz), std::vector<char>(static_cast<size_t>(nz), 0));
     for (const Dst& d : jdst_) {
-      if (d.mat != 1 || d.where != k) continue;
-      const int r = d.flat % static_cast<int>(s.Jc.rows()), c = d.flat / static_cast<int>(s.Jc.rows());
-      if (c < nz) pat[static_cast<size_t>(r)][static_cast<size_t>(c)] = 1;
+      if (d.mat != kMatA || d.where != k) continue;
+      const int r = d.flat % static_cast<int>(s.A.rows()), c = d.flat / static_cast<int>(s.A.rows());
+      pat[static_cast<size_t>(r)][static_cast<size_t>(c)] = 1;
     }
     for (size_t e = 0; e < s.Er.size(); ++e) {  // forward substitution, rows in increasing order
       auto& row = pat[static_cast<size_t>(s.Er[e])];
@@ -241,8 +254,11 @@ void StageKkt::assemble(const double* hvalues, const double* jvalues, const Eige
   for (Stage& s : st_) {
     s.H.setZero();
     s.G.setZero();
-    if (s.Jc.size() > 0) s.Jc.setZero();
-    if (s.E.size() > 0) s.E.setZero();
+    s.A.setZero();
+    s.B.setZero();
+    s.Ediag.setZero();
+    std::fill(s.Ev.begin(), s.Ev.end(), 0.0);
+    s.e_applied = false;
   }
   Hff_.setZero();
   Gf_.setZero();
@@ -266,8 +282,13 @@ void StageKkt::assemble(const double* hvalues, const double* jvalues, const Eige
       continue;
     }
     Stage& s = st_[static_cast<size_t>(d.where)];
-    Eigen::MatrixXd& M = d.mat == 1 ? s.Jc : d.mat == 2 ? s.E : s.G;
-    M.data()[d.flat] += jvalues[i];
+    switch (d.mat) {
+      case kMatA: s.A.data()[d.flat] -= jvalues[i]; break;  // A_k = -E_k^-1 Jc_z once E_k^-1 is applied
+      case kMatB: s.B.data()[d.flat] -= jvalues[i]; break;
+      case kMatElower: s.Ev[static_cast<size_t>(d.flat)] += jvalues[i]; break;
+      case kMatEdiag: s.Ediag(d.flat) += jvalues[i]; break;
+      default: s.G.data()[d.flat] += jvalues[i]; break;
+    }
   }
   for (Stage& s : st_) {
     for (size_t l = 0; l < s.var.size(); ++l) s.H(static_cast<int>(l), static_cast<int>(l)) += diag_x(s.var[l]);
@@ -332,20 +353,14 @@ bool StageKkt::factor() {
     s.St = s.Hc.bottomLeftCorner(nd, nz);
     Rt = s.Hc.bottomRightCorner(nd, nd);
     if (k < N_) {
-      // E_k (structure from the constructor): its strictly lower values, or a dense LU.
-      s.Ediag = s.E.diagonal();
-      if (s.Etri) {
-        for (size_t e = 0; e < s.Er.size(); ++e) s.Ev[e] = s.E(s.Er[e], s.Ec[e]);
-        if (!(s.Ediag.cwiseAbs().minCoeff() > 1e-12) || !s.Ediag.allFinite()) return false;
-      } else {
-        s.Elu.compute(s.E);
-        const double det = s.Elu.determinant();
-        if (!std::isfinite(det) || std::abs(det) < 1e-12) return false;
+      // A_k = -E_k^-1 Jc_z and B_k = -E_k^-1 Jc_vd (assemble() left -Jc in them; E_k^-1 applied
+      // once per assemble(), as the Jacobian does not change between inertia trials).
+      if (!(s.Ediag.cwiseAbs().minCoeff() > 1e-12) || !s.Ediag.allFinite()) return false;
+      if (!s.e_applied) {
+        solveE(s, &s.A);
+        solveE(s, &s.B);
+        s.e_applied = true;
       }
-      s.A = -s.Jc.leftCols(nz);
-      solveE(s, &s.A);
-      s.B = -s.Jc.middleCols(nz, nd);
-      solveE(s, &s.B);
       const Eigen::MatrixXd& Pn = st_[static_cast<size_t>(k + 1)].P;
       const int p = s.split, q = nz - p;
       if (p > 0) {
@@ -420,10 +435,6 @@ bool StageKkt::factor() {
 }
 
 void StageKkt::solveE(const Stage& s, Eigen::MatrixXd* X) {
-  if (!s.Etri) {
-    *X = s.Elu.solve(*X);
-    return;
-  }
   // Forward substitution, rows in increasing order (Er is sorted by row).
   size_t e = 0;
   for (int r = 0; r < X->rows(); ++r) {
@@ -433,10 +444,6 @@ void StageKkt::solveE(const Stage& s, Eigen::MatrixXd* X) {
 }
 
 void StageKkt::solveEt(const Stage& s, Eigen::MatrixXd* X) {
-  if (!s.Etri) {
-    *X = s.Elu.transpose().solve(*X);
-    return;
-  }
   // E^T is upper triangular: back substitution, rows in decreasing order.
   size_t e = s.Er.size();
   for (int r = static_cast<int>(X->rows()) - 1; r >= 0; --r) {

@@ -160,6 +160,12 @@ TEST_F(StructuredTest, StageKktSolvesTheKktSystemAndDetectsItsInertia) {
         EXPECT_EQ(sx(i), 0.0);
       }
     }
+    // factor() again on the same assembled matrix: the same factorisation (nothing applied twice).
+    ASSERT_TRUE(kkt.factor());
+    Eigen::VectorXd sx2, sy2;
+    kkt.solve(rx, ry, &sx2, &sy2);
+    EXPECT_EQ((sx2 - sx).cwiseAbs().maxCoeff(), 0.0) << "shift " << shift;
+    EXPECT_EQ((sy2 - sy).cwiseAbs().maxCoeff(), 0.0) << "shift " << shift;
   }
   EXPECT_GT(checked_true, 0);
   EXPECT_GT(checked_false, 0);

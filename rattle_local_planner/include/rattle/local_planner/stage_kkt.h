@@ -26,7 +26,8 @@
 ///
 /// Requirements on the layout (checked when built; std::invalid_argument otherwise): fixed
 /// variables are the whole z_0 and any stage-local ones; every Hessian entry is inside one stage
-/// (or inside the border); every inequality row's entries are inside one stage.
+/// (or inside the border); every inequality row's entries are inside one stage; E_k is lower
+/// triangular.
 #include <vector>
 
 #include <Eigen/Cholesky>
@@ -70,8 +71,6 @@ class StageKkt {
     std::vector<int> var;
     int nz{0}, nv{0}, nd{0}, nl{0};  ///< nv = nd + nl
     Eigen::MatrixXd H;     ///< (nz + nv)^2: [Q S^T; S R]
-    Eigen::MatrixXd Jc;    ///< stage rows k < N: 34 x (nz + nv) on (z_k, v_k) (zero on the nl columns)
-    Eigen::MatrixXd E;     ///< stage rows k < N: 34 x 34 on z_{k+1}
     Eigen::MatrixXd G;     ///< Fisher rows: 7 x (nz + nv) (zero on the nl columns)
     /// A_k's structurally zero top-right block: z_{k+1}'s first `split` entries depend on z_k's first
     /// `split` only (the rigid-body state does not depend on the information states); 0: none.
@@ -82,12 +81,16 @@ class StageKkt {
     Eigen::LLT<Eigen::MatrixXd> Lllt;  ///< R_ll, the stage-local block
     Eigen::MatrixXd Cl, Yl, Wl, Gl;    ///< C = H(l, lc); Y = L_ll^-1 C; W = R_ll^-1 C; Y^T Y
     Eigen::MatrixXd Hc;                ///< (nz + nd)^2: H on (z, vd) with the stage-local variables eliminated
-    Eigen::PartialPivLU<Eigen::MatrixXd> Elu;  ///< when E_k is not lower triangular
-    bool Etri{true};            ///< E_k lower triangular (structurally): solved by sparse substitution
-    std::vector<int> Er, Ec;    ///< its strictly lower structural entries (row-major order)
+    // The stage rows k < N: Jc_k on (z_k, vd_k) and E_k on z_{k+1} (the stage-local variables are
+    // in none). E_k is lower triangular (structurally; checked when built): its diagonal and its
+    // strictly lower entries, solved by sparse substitution.
+    std::vector<int> Er, Ec;    ///< E_k's strictly lower structural entries (row-major order)
     std::vector<double> Ev;
     Eigen::VectorXd Ediag;
-    Eigen::MatrixXd A, B;  ///< z_{k+1} = A z_k + B vd_k + b_k
+    /// z_{k+1} = A z_k + B vd_k + b_k: A = -E^-1 Jc_z, B = -E^-1 Jc_vd (assemble() writes -Jc,
+    /// the first factor() after it applies E^-1).
+    Eigen::MatrixXd A, B;
+    bool e_applied{false};  ///< E_k^-1 applied to A, B since the last assemble()
     Eigen::MatrixXd P;     ///< cost-to-go Hessian of z_k
     Eigen::MatrixXd St;    ///< nd x nz
     Eigen::MatrixXd K;     ///< nd x nz feedback
@@ -122,7 +125,7 @@ class StageKkt {
   // Scatter maps: destination (stage, flat index) per nonzero; stage -1: skip; -2: border matrices.
   struct Dst {
     int where{-1};   ///< -1 skip, -2 border Hff / Gf, -3 inequality row, else stage
-    int mat{0};      ///< 0 H, 1 Jc, 2 E, 3 G
+    int mat{0};      ///< which matrix (kMat* in stage_kkt.cpp)
     int flat{0};     ///< column-major index
     int mirror{-1};  ///< H only: the transposed entry (or -1)
   };
