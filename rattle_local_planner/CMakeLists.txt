@@ -5,13 +5,13 @@ pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 rattle_add_core(rattle_local_planner
   SOURCES src/settings.cpp src/covar_weight.cpp src/information.cpp src/reference.cpp src/planner_nlp.cpp
           src/planner_nlp_derivatives.cpp src/start_aware.cpp src/nlp_builder.cpp src/initial_guess.cpp
-          src/ipopt_session.cpp src/stage_kkt.cpp src/structured_solver.cpp src/local_planner.cpp
-  DEPS rattle_model PkgConfig::IPOPT)
+          src/ipopt_session.cpp src/fork_join.cpp src/stage_kkt.cpp src/structured_solver.cpp src/local_planner.cpp
+  DEPS rattle_model PkgConfig::IPOPT Threads::Threads)
 
 rattle_add_benchmark(rattle_bench_local_planner SOURCES bench/bench_local_planner.cpp DEPS rattle_local_planner)
 
 rattle_add_gtest(rattle_local_planner_test
-  SOURCES test/test_covar_weight.cpp test/test_derivatives.cpp test/test_planner.cpp test/test_structured.cpp
+  SOURCES test/test_covar_weight.cpp test/test_derivatives.cpp test/test_fork_join.cpp test/test_planner.cpp test/test_structured.cpp
   DEPS rattle_local_planner)
 
 # The node calls the flight loop's glue (rattle_mission) and reads the estimator's settings for its

@@ -115,6 +115,7 @@ LocalPlannerSettings LocalPlannerSettings::fromConfig(const ConfigNode& root, co
   s.tolerance = so.getPositive("tolerance");
   s.constraint_tolerance = so.getPositive("constraint_tolerance");
   s.wall_time_budget_s = so.getPositive("wall_time_budget");
+  s.solver_threads = so.getIntInRange("threads", 1, 2);
   s.exact_hessian = so.getBool("exact_hessian");
   s.warm_start = so.getBool("warm_start");
   s.print_level = so.getIntInRange("print_level", 0, 12);
@@ -135,7 +136,9 @@ std::string LocalPlannerSettings::summary() const {
     << " N m, Fisher " << fisherVariantNames().name(fisher_variant) << ", weighting "
     << model::InformationWeighting::modeNames().name(weighting.mode)
     << ", solver " << solverMethodNames().name(solver)
-    << (solver == SolverMethod::kStructured ? std::string(" (") + barrierStrategyNames().name(barrier) + " barrier)" : std::string())
+    << (solver == SolverMethod::kStructured ? std::string(" (") + barrierStrategyNames().name(barrier) + " barrier, " +
+                                                  std::to_string(solver_threads) + (solver_threads == 1 ? " thread)" : " threads)")
+                                            : std::string())
     << ", Hessian " << (exact_hessian ? "exact" : "limited-memory") << ", budget " << wall_time_budget_s << " s";
   return o.str();
 }

@@ -321,7 +321,7 @@ bool StageKkt::definiteOn(const std::vector<char>& mask) const {
   return true;
 }
 
-bool StageKkt::factor() {
+bool StageKkt::factor(ForkJoin* fj) {
   for (int k = N_; k >= 0; --k) {
     Stage& s = st_[static_cast<size_t>(k)];
     const int nz = s.nz, nd = s.nd, nl = s.nl, nc = nz + nd;
@@ -409,17 +409,35 @@ bool StageKkt::factor() {
     }
     if (!s.P.allFinite()) return false;
   }
-  // The banded part for the border's columns: X = K_band^-1 [G^T; 0] (no stage-row part: ry empty).
-  // (Swapped with the stages' Xx, Xy: both keep their storage for the next factorisation.)
-  std::vector<Eigen::MatrixXd>& rx = work_gt_;
-  rx.resize(st_.size());
-  for (size_t k = 0; k < st_.size(); ++k) rx[k] = st_[k].G.transpose();
-  bandSolve(rx, {}, &work_xx_, &work_xy_, &border_work_);
+  // The banded part for the border's columns: X = K_band^-1 [G^T; 0] (no stage-row part: ry empty),
+  // in two groups of columns (the first on the helper thread when there is one; the same two
+  // groups on one thread, so that the results do not depend on the threads).
+  const size_t S = st_.size();
+  for (int g = 0; g < 2; ++g) {
+    const int c0 = g == 0 ? 0 : kBorderSplit, nc = g == 0 ? kBorderSplit : kNf - kBorderSplit;
+    border_[g].rx.resize(S);
+    for (size_t k = 0; k < S; ++k) border_[g].rx[k] = st_[k].G.middleRows(c0, nc).transpose();
+  }
+  auto group0 = [this]() { bandSolve(border_[0].rx, {}, &border_[0].xx, &border_[0].xy, &border_[0].work); };
+  if (fj != nullptr) fj->fork(group0);
+  bandSolve(border_[1].rx, {}, &border_[1].xx, &border_[1].xy, &border_[1].work);
+  if (fj != nullptr) {
+    fj->join();
+  } else {
+    group0();
+  }
   Eigen::MatrixXd M = Eigen::MatrixXd::Zero(kNf, kNf);
-  for (size_t k = 0; k < st_.size(); ++k) {
-    std::swap(st_[k].Xx, work_xx_[k]);
-    if (static_cast<int>(k) < N_) std::swap(st_[k].Xy, work_xy_[k]);
-    M.noalias() += st_[k].G * st_[k].Xx;
+  for (size_t k = 0; k < S; ++k) {
+    Stage& s = st_[k];
+    s.Xx.resize(s.nz + s.nv, kNf);
+    s.Xx.leftCols(kBorderSplit) = border_[0].xx[k];
+    s.Xx.rightCols(kNf - kBorderSplit) = border_[1].xx[k];
+    if (static_cast<int>(k) < N_) {
+      s.Xy.resize(rows_per_stage_, kNf);
+      s.Xy.leftCols(kBorderSplit) = border_[0].xy[k];
+      s.Xy.rightCols(kNf - kBorderSplit) = border_[1].xy[k];
+    }
+    M.noalias() += s.G * s.Xx;
   }
   // Border Schur complement S = [A, Gf^T; Gf, -M], A = Hff (with its diagonal): inertia (7, 7) when A
   // is positive definite and T = M + Gf A^-1 Gf^T is (Haynsworth: inertia(S) = inertia(A) +

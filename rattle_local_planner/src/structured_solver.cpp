@@ -76,8 +76,9 @@ constexpr double kNormalProximalPerMu = 10.0;
 }  // namespace
 
 struct StructuredSession::Impl {
-  explicit Impl(const LocalPlannerSettings& s) : settings(s) {}
+  explicit Impl(const LocalPlannerSettings& s) : settings(s), fork_join(s.solver_threads >= 2) {}
   LocalPlannerSettings settings;
+  ForkJoin fork_join;  ///< the helper thread (solver.threads = 2), or none
   StartKind kind{StartKind::kCold};
   std::unique_ptr<PlannerNlp> nlp;
   std::unique_ptr<StageKkt> kkt;
@@ -157,14 +158,15 @@ struct StructuredSession::Impl {
   }
 
   // --- evaluations on the scaled NLP ---
-  Eigen::VectorXd w_;  // unscaled point
-  const Eigen::VectorXd& unscaled(const Eigen::VectorXd& x) {
-    w_ = x.cwiseQuotient(d);
+  Eigen::VectorXd w_, wh_;  // unscaled point (wh_: the Hessian's, which may run on the helper thread)
+  const Eigen::VectorXd& unscaled(const Eigen::VectorXd& x, Eigen::VectorXd* w) {
+    *w = x.cwiseQuotient(d);
     for (int i = 0; i < n; ++i) {
-      if (fixed[static_cast<size_t>(i)]) w_(i) = wl(i);
+      if (fixed[static_cast<size_t>(i)]) (*w)(i) = wl(i);
     }
-    return w_;
+    return *w;
   }
+  const Eigen::VectorXd& unscaled(const Eigen::VectorXd& x) { return unscaled(x, &w_); }
   double objective(const Eigen::VectorXd& x) { return nlp->objective(unscaled(x).data()); }
   void constraints(const Eigen::VectorXd& x, Eigen::VectorXd* c) {
     c->resize(m);
@@ -197,7 +199,7 @@ struct StructuredSession::Impl {
       if (lo && !up) lam(r) = std::min(lam(r), 0.0);
       if (up && !lo) lam(r) = std::max(lam(r), 0.0);
     }
-    nlp->hessian(unscaled(x).data(), 1.0, lam.data(), nullptr, nullptr, hv.data());
+    nlp->hessian(unscaled(x, &wh_).data(), 1.0, lam.data(), nullptr, nullptr, hv.data());
     for (size_t i = 0; i < hv.size(); ++i) hv[i] *= hscale[i];
   }
   // J^T y (free variables only) and J dx.
@@ -278,6 +280,8 @@ SolveResult StructuredSession::solve(const PrimalDual& start, const SolveBudget&
   const int n = I.n, m = I.m;
   const LocalPlannerSettings& set = I.settings;
   const bool warm = I.kind == StartKind::kWarm && start.has_multipliers;
+  // The helper thread, except under a thread-CPU budget (a timing profile emulates one thread).
+  ForkJoin* fj = I.fork_join.threaded() && budget.clock() == BudgetClock::kWall ? &I.fork_join : nullptr;
   const double tol = set.tolerance;
   const double feas_tol = std::max(10.0 * set.constraint_tolerance, 1e-6);
   const double mu_min = tol / 10.0;
@@ -466,7 +470,7 @@ SolveResult StructuredSession::solve(const PrimalDual& start, const SolveBudget&
     I.kkt->assemble(nullptr, I.jv.data(), diagx, diags);
     profile_.assemble_s += since(ta);
     ta = Clock::now();
-    const bool ok = I.kkt->factor();
+    const bool ok = I.kkt->factor(fj);
     profile_.factor_s += since(ta);
     ++profile_.factorizations;
     if (ok) {
@@ -526,11 +530,18 @@ SolveResult StructuredSession::solve(const PrimalDual& start, const SolveBudget&
   int iter = 0;
   for (;; ++iter) {
     te = Clock::now();
+    // The Hessian on the helper thread (when there is one) while this one evaluates the rest.
+    auto hessianJob = [&]() { I.hessian(it.x, it.y); };
+    if (fj != nullptr) fj->fork(hessianJob);
     if (!have_c) I.constraints(it.x, &c);
     f = I.objective(it.x);
     I.gradient(it.x, &grad);
     if (iter > 0) I.jacobian(it.x);
-    I.hessian(it.x, it.y);
+    if (fj != nullptr) {
+      fj->join();
+    } else {
+      hessianJob();
+    }
     profile_.evaluate_s += since(te);
     have_c = true;
     if (!std::isfinite(f) || !c.allFinite() || !grad.allFinite()) {
@@ -721,7 +732,7 @@ SolveResult StructuredSession::solve(const PrimalDual& start, const SolveBudget&
       }
       profile_.assemble_s += since(ta);
       ta = Clock::now();
-      const bool ok = I.kkt->factor();
+      const bool ok = I.kkt->factor(fj);
       profile_.factor_s += since(ta);
       ++profile_.factorizations;
       if (ok) {

@@ -105,6 +105,24 @@ TEST(Settings, BadValueNamesFileAndField) {
   }
 }
 
+TEST(Settings, SolverThreadsOutOfRangeNamesFileAndField) {
+  for (const int threads : {0, 3}) {
+    const std::string file = ::testing::TempDir() + "/local_planner_bad_threads.yaml";
+    {
+      YAML::Node root = YAML::LoadFile(std::string(RATTLE_SOURCE_DIR) + "/config/local_planner.yaml");
+      root["solver"]["threads"] = threads;
+      std::ofstream(file) << root;
+    }
+    try {
+      LocalPlannerSettings::load(file, rattle::model::RobotDescription());
+      FAIL() << "expected ConfigError for threads " << threads;
+    } catch (const rattle::model::ConfigError& e) {
+      EXPECT_EQ(e.file(), file);
+      EXPECT_NE(std::string(e.what()).find("solver.threads"), std::string::npos) << e.what();
+    }
+  }
+}
+
 // The scenario's information_weighting reaches the planner: each mode gives the Gamma it names.
 TEST(Settings, ScenarioWeightingReachesThePlanner) {
   rattle::model::Scenario sc =

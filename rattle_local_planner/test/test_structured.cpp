@@ -269,6 +269,37 @@ TEST_F(StructuredTest, SameOptimumAsIpopt) {
   EXPECT_GT(active, 0) << "no case had an active obstacle constraint";
 }
 
+// Two threads (the Hessian and half of the Fisher border on the helper) give the same plans as one,
+// to the last bit, cold and warm.
+TEST_F(StructuredTest, TwoThreadsGiveTheSamePlansAsOne) {
+  settings.solver = SolverMethod::kStructured;
+  LocalPlannerSettings one = settings, two = settings;
+  one.solver_threads = 1;
+  two.solver_threads = 2;
+  LocalPlanner p1(one, iss::issMeasurementModel(scenario)), p2(two, iss::issMeasurementModel(scenario));
+  for (const double t0 : {0.0, 30.0}) {
+    p1.resetWarmStart();
+    p2.resetWarmStart();
+    PlanRequest req = iss::issRequest(scenario, reference, t0);
+    for (int step = 0; step < 3; ++step) {
+      const LocalPlan a = p1.plan(req), b = p2.plan(req);
+      ASSERT_EQ(a.status, PlanStatus::kSolved) << "t0 " << t0 << " step " << step << ": " << a.message;
+      ASSERT_EQ(b.status, PlanStatus::kSolved) << "t0 " << t0 << " step " << step << ": " << b.message;
+      EXPECT_EQ(a.iterations, b.iterations) << "t0 " << t0 << " step " << step;
+      EXPECT_EQ(a.objective, b.objective) << "t0 " << t0 << " step " << step;
+      double dx = 0.0, du = 0.0;
+      for (size_t k = 0; k < a.x.size(); ++k) dx = std::max(dx, (a.x[k] - b.x[k]).cwiseAbs().maxCoeff());
+      for (size_t k = 0; k < a.u.size(); ++k) du = std::max(du, (a.u[k] - b.u[k]).cwiseAbs().maxCoeff());
+      EXPECT_EQ(dx, 0.0) << "t0 " << t0 << " step " << step;
+      EXPECT_EQ(du, 0.0) << "t0 " << t0 << " step " << step;
+      std::printf("t0 %.0f step %d: %d iterations, objective %.10g, one thread %.1f ms, two %.1f ms\n", t0, step,
+                  a.iterations, a.objective, 1e3 * a.solve_time_s, 1e3 * b.solve_time_s);
+      req.t0_s += settings.dt_s;
+      req.x0 = a.x[1];
+    }
+  }
+}
+
 // A warm start keeps the previous solution's separating directions where they still separate the
 // re-simulated positions (inside the unit ball), and starts no separation row infeasible that the
 // cold start's outward normal would start feasible: replans 1 and N / 4 steps later, from the

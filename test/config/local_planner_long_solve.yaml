@@ -35,6 +35,7 @@ solver:
   method: ipopt                # ipopt | structured (config/local_planner.yaml); Ipopt here: this test needs
                               # solves that run to their budget at an unreachable tolerance, which Ipopt does
   barrier: monotone            # structured only: monotone | adaptive
+  threads: 1                  # structured only: 1 | 2
   max_iterations: 100000
   tolerance: 1.0e-30          # Ipopt tol
   constraint_tolerance: 1.0e-30

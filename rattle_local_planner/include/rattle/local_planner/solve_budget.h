@@ -21,6 +21,7 @@ class SolveBudget {
   /// Seconds spent since the start, on the budget's clock.
   double elapsed() const { return now() - t0_; }
   bool expired() const { return !(elapsed() < seconds_); }
+  BudgetClock clock() const { return clock_; }
 
  private:
   double now() const {
