@@ -39,12 +39,9 @@ void ForkJoin::join() {
     done_.wait(lock, [this] { return !running_; });
   } else {
     lock.unlock();
-    try {
-      fn_(ctx_);
-    } catch (...) {
-      error_ = std::current_exception();
-    }
+    std::exception_ptr err = runJob();
     lock.lock();
+    error_ = err;
   }
   pending_ = false;
   if (error_) {
@@ -54,18 +51,22 @@ void ForkJoin::join() {
   }
 }
 
+std::exception_ptr ForkJoin::runJob() {
+  try {
+    fn_(ctx_);
+  } catch (...) {
+    return std::current_exception();
+  }
+  return nullptr;
+}
+
 void ForkJoin::loop() {
   std::unique_lock<std::mutex> lock(mutex_);
   for (;;) {
     wake_.wait(lock, [this] { return stop_ || running_; });
     if (stop_) return;
     lock.unlock();
-    std::exception_ptr err;
-    try {
-      fn_(ctx_);
-    } catch (...) {
-      err = std::current_exception();
-    }
+    std::exception_ptr err = runJob();
     lock.lock();
     error_ = err;
     running_ = false;

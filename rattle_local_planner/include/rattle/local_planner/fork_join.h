@@ -38,6 +38,7 @@ class ForkJoin {
     (*static_cast<F*>(job))();
   }
   void start(void (*fn)(void*), void* ctx);
+  std::exception_ptr runJob();  ///< the job, its exception (or null)
   void loop();
 
   std::mutex mutex_;
