@@ -250,9 +250,36 @@ StageKkt::StageKkt(const PlannerNlp& nlp, const std::vector<char>& fixed, const 
 }
 
 void StageKkt::assemble(const double* hvalues, const double* jvalues, const Eigen::VectorXd& diag_x,
-                        const Eigen::VectorXd& diag_s) {
+                        const Eigen::VectorXd& diag_s, ForkJoin* fj) {
+  // Two independent parts (the helper thread takes the Hessian's when there is one): the stage
+  // Hessians with the diagonal and the inequality rows' J^T W J, and the equality rows' matrices.
+  auto hessianPart = [&]() {
+    for (Stage& s : st_) s.H.setZero();
+    Hff_.setZero();
+    if (hvalues != nullptr) {
+      for (size_t i = 0; i < hdst_.size(); ++i) {
+        const Dst& d = hdst_[i];
+        if (d.where == kFixed) continue;
+        double* data = (d.where == kBorderStage ? Hff_ : st_[static_cast<size_t>(d.where)].H).data();
+        data[d.flat] += hvalues[i];
+        if (d.mirror >= 0) data[d.mirror] += hvalues[i];
+      }
+    }
+    for (Stage& s : st_) {
+      for (size_t l = 0; l < s.var.size(); ++l) s.H(static_cast<int>(l), static_cast<int>(l)) += diag_x(s.var[l]);
+    }
+    for (int q = 0; q < kNf; ++q) Hff_(q, q) += diag_x(fisher_var_ + q);
+    for (const IneqRow& row : ineq_) {
+      const double w = diag_s(row.row);
+      Eigen::MatrixXd& H = st_[static_cast<size_t>(row.stage)].H;
+      for (size_t a = 0; a < row.local.size(); ++a) {
+        const double ja = w * jvalues[row.nz[a]];
+        for (size_t b = 0; b < row.local.size(); ++b) H(row.local[a], row.local[b]) += ja * jvalues[row.nz[b]];
+      }
+    }
+  };
+  if (fj != nullptr) fj->fork(hessianPart);
   for (Stage& s : st_) {
-    s.H.setZero();
     s.G.setZero();
     s.A.setZero();
     s.B.setZero();
@@ -260,20 +287,7 @@ void StageKkt::assemble(const double* hvalues, const double* jvalues, const Eige
     std::fill(s.Ev.begin(), s.Ev.end(), 0.0);
     s.e_applied = false;
   }
-  Hff_.setZero();
   Gf_.setZero();
-  auto hmat = [this](int where) -> Eigen::MatrixXd& {
-    return where == kBorderStage ? Hff_ : st_[static_cast<size_t>(where)].H;
-  };
-  if (hvalues != nullptr) {
-    for (size_t i = 0; i < hdst_.size(); ++i) {
-      const Dst& d = hdst_[i];
-      if (d.where == kFixed) continue;
-      double* data = hmat(d.where).data();
-      data[d.flat] += hvalues[i];
-      if (d.mirror >= 0) data[d.mirror] += hvalues[i];
-    }
-  }
   for (size_t i = 0; i < jdst_.size(); ++i) {
     const Dst& d = jdst_[i];
     if (d.where == kFixed || d.where == kIneq) continue;
@@ -290,17 +304,10 @@ void StageKkt::assemble(const double* hvalues, const double* jvalues, const Eige
       default: s.G.data()[d.flat] += jvalues[i]; break;
     }
   }
-  for (Stage& s : st_) {
-    for (size_t l = 0; l < s.var.size(); ++l) s.H(static_cast<int>(l), static_cast<int>(l)) += diag_x(s.var[l]);
-  }
-  for (int q = 0; q < kNf; ++q) Hff_(q, q) += diag_x(fisher_var_ + q);
-  for (const IneqRow& row : ineq_) {
-    const double w = diag_s(row.row);
-    Eigen::MatrixXd& H = st_[static_cast<size_t>(row.stage)].H;
-    for (size_t a = 0; a < row.local.size(); ++a) {
-      const double ja = w * jvalues[row.nz[a]];
-      for (size_t b = 0; b < row.local.size(); ++b) H(row.local[a], row.local[b]) += ja * jvalues[row.nz[b]];
-    }
+  if (fj != nullptr) {
+    fj->join();
+  } else {
+    hessianPart();
   }
 }
 

@@ -721,7 +721,7 @@ SolveResult StructuredSession::solve(const PrimalDual& start, const SolveBudget&
           if (I.undamped[static_cast<size_t>(i)]) diagx(i) += prox;
         }
         for (int r = 0; r < m; ++r) diags(r) = isIneq(r) ? sigs(r) : 0.0;
-        I.kkt->assemble(I.hv.data(), I.jv.data(), diagx, diags);
+        I.kkt->assemble(I.hv.data(), I.jv.data(), diagx, diags, fj);
       };
       assembleWith();
       if (trial == 0 && I.has_undamped) {

@@ -51,8 +51,9 @@ class StageKkt {
   /// Loads the matrix: Hessian values (PlannerNlp's order; nullptr: a zero Hessian), Jacobian values,
   /// the primal diagonal `diag_x` (size n; delta included by the caller; ignored on fixed variables)
   /// and the inequality rows' weights `diag_s` (size m, used on inequality rows only).
+  /// With `fj`, the Hessian's part on its helper thread (same results).
   void assemble(const double* hvalues, const double* jvalues, const Eigen::VectorXd& diag_x,
-                const Eigen::VectorXd& diag_s);
+                const Eigen::VectorXd& diag_s, ForkJoin* fj = nullptr);
   /// True when, in every stage, the assembled matrix restricted to the variables with mask[i] != 0
   /// is positive definite (or empty).
   bool definiteOn(const std::vector<char>& mask) const;
