@@ -530,18 +530,11 @@ SolveResult StructuredSession::solve(const PrimalDual& start, const SolveBudget&
   int iter = 0;
   for (;; ++iter) {
     te = Clock::now();
-    // The Hessian on the helper thread (when there is one) while this one evaluates the rest.
-    auto hessianJob = [&]() { I.hessian(it.x, it.y); };
-    if (fj != nullptr) fj->fork(hessianJob);
     if (!have_c) I.constraints(it.x, &c);
     f = I.objective(it.x);
     I.gradient(it.x, &grad);
     if (iter > 0) I.jacobian(it.x);
-    if (fj != nullptr) {
-      fj->join();
-    } else {
-      hessianJob();
-    }
+    I.hessian(it.x, it.y);
     profile_.evaluate_s += since(te);
     have_c = true;
     if (!std::isfinite(f) || !c.allFinite() || !grad.allFinite()) {
