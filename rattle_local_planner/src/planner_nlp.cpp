@@ -43,6 +43,7 @@ void PlannerNlp::setProblem(const NlpProblem& p) {
     throw std::invalid_argument("PlannerNlp: per-node clearance and bounds need N + 1 entries (or none)");
   }
   p_ = p;
+  forward_.assign(static_cast<size_t>(p_.N), StageForward{});  // the stage maps' data change
   inv_mass_ = 1.0 / p_.theta(0);
   for (int i = 0; i < 3; ++i) inertia_[i] = p_.theta(1 + i);
   constraintBounds(scratch_gl_.data(), scratch_gu_.data());

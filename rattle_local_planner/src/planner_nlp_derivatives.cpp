@@ -1,6 +1,7 @@
 // The exact first and second derivatives of PlannerNlp: the constraint Jacobian and the Hessian of
 // the Lagrangian (sparse, with their structure), from the stage maps of stage_model.h.
 #include <cmath>
+#include <cstring>
 
 #include "nlp_layout.h"
 #include "rattle/local_planner/dual.h"
@@ -23,37 +24,99 @@ constexpr int kPhiMap[kPhiN] = {kQuat,      kQuat + 1,  kQuat + 2,  kQuat + 3,  
 // (omega, tau): the variables Psi is nonlinear in.
 constexpr int kZMap[6] = {kOmega, kOmega + 1, kOmega + 2, kTorque, kTorque + 1, kTorque + 2};
 
-// The Jacobian of Psi's S_w and S_phi outputs (kPsiRows rows) with respect to its kPsiN variables
-// (psiVar order) from 12 forward directions instead of kPsiN = 24. Psi is linear in (S_w, S_phi)
-// column by column of S (column c: the sensitivities to I_c, entries 3 r + c), and every column
-// evolves under the same linear map, whose coefficients depend on omega and tau alone
-// (stage_model.h): so an output of column c depends on column c only, through a 6 x 6 map that is
-// the same for every column. Seeded: omega and tau (6 directions) and column 0 of S_w and S_phi (6).
-void sensitivityJacobian(const double* block, const double* inertia, const double* gain, double dt,
-                         double jac[kPsiRows][kPsiN]) {
-  using D = Dual<12, false>;
-  D z[kNz], tau[3], out[kNz];
-  for (int i = 0; i < kNz; ++i) z[i] = D(block[psiVar(i)]);
-  for (int i = 0; i < 3; ++i) z[i] = D::variable(block[psiVar(i)], i);
-  for (int i = 0; i < 3; ++i) tau[i] = D::variable(block[psiVar(kNz + i)], 3 + i);
-  for (int r = 0; r < 3; ++r) {
-    z[3 + 3 * r] = D::variable(block[psiVar(3 + 3 * r)], 6 + r);    // S_w(r, 0)
-    z[12 + 3 * r] = D::variable(block[psiVar(12 + 3 * r)], 9 + r);  // S_phi(r, 0)
+using D13 = Dual<kPhiN, false>;
+using D6 = Dual<6, false>;
+
+// The seeded inputs of the rigid-body step of block `block`: x and u, seeded on (q, omega, F, tau)
+// (kPhiMap order; the rates do not depend on r and v).
+void seedRigid(const double* block, D13* x, D13* u) {
+  for (int i = 0; i < kQuat; ++i) x[i] = D13(block[i]);
+  for (int i = kQuat; i < kNx; ++i) x[i] = D13::variable(block[i], i - kQuat);
+  for (int i = 0; i < model::kNu; ++i) u[i] = D13::variable(block[kU + i], kPhiState + i);
+}
+
+// The seeded inputs of the attitude information step Psi of block `block`: z = (omega, S_w, S_phi)
+// and tau, seeded on (omega, tau) (kZMap order; Psi is affine in S_w, S_phi).
+void seedInformation(const double* block, D6* z, D6* tau) {
+  for (int i = 0; i < 3; ++i) {
+    z[i] = D6::variable(block[kOmega + i], i);
+    tau[i] = D6::variable(block[kTorque + i], 3 + i);
   }
-  rk4AttitudeInformation(z, tau, inertia, gain, dt, out);
+  for (int i = 0; i < kPsiRows; ++i) z[3 + i] = D6(block[kS + i]);
+}
+
+// The rates of one column of (S_w, S_phi) (s = [S_w(., c); S_phi(., c)], the sensitivities to I_c)
+// at body rate w: s' = M(w) s + (the column's direct term), with the same M for every column
+// (stage_model.h, attitudeInformationRates).
+using Mat6 = Eigen::Matrix<double, 6, 6>;
+Mat6 columnRates(const double* w, const double* inertia, const double* gain) {
+  Mat6 M = Mat6::Zero();
+  for (int i = 0; i < 3; ++i) {
+    const int j = (i + 1) % 3;
+    const int k = (i + 2) % 3;
+    const double ci = -(inertia[k] - inertia[j]) * (1.0 / inertia[i]);
+    const double kpp = gain[4 * i], kpw = gain[4 * i + 1], kwp = gain[4 * i + 2], kww = gain[4 * i + 3];
+    M(i, j) = w[k] * ci;
+    M(i, k) = w[j] * ci;
+    M(i, i) = -kww;
+    M(i, 3 + i) = -kwp;
+    M(3 + i, i) = 1.0 - kpw;
+    M(3 + i, 3 + k) = -w[j];
+    M(3 + i, 3 + j) = w[k];
+    M(3 + i, 3 + i) = -kpp;
+  }
+  return M;
+}
+
+// The Jacobian of the rigid-body step with respect to x and u, from the forward duals: writes the
+// stage points y (kept for the Hessian). The rates do not depend on r and v, and r' = v: the r and
+// v columns of A are the identity plus dt in the (r, v) block.
+void rigidStepJacobian(const double* block, double inv_mass, const double* inertia, double dt, D13 (&y)[4][kNx],
+                       model::StateJac* A, model::InputJac* B) {
+  D13 x[kNx], u[model::kNu], k[3][kNx], out[kNx];
+  seedRigid(block, x, u);
+  rk4RigidStagePoints(x, u, inv_mass, inertia, dt, y, k);
+  rk4RigidFromStagePoints(x, u, inv_mass, inertia, dt, y, k, out);
+  for (int i = 0; i < kNx; ++i) {
+    for (int j = 0; j < kQuat; ++j) (*A)(i, j) = i == j ? 1.0 : 0.0;
+    for (int j = 0; j < kPhiState; ++j) (*A)(i, kQuat + j) = out[i].g(j);
+    for (int j = 0; j < model::kNu; ++j) (*B)(i, j) = out[i].g(kPhiState + j);
+  }
+  for (int i = 0; i < 3; ++i) (*A)(kPos + i, kVel + i) = dt;
+}
+
+// The Jacobian of Psi's S_w and S_phi outputs (kPsiRows rows) with respect to its kPsiN variables
+// (psiVar order), from 6 forward directions instead of kPsiN = 24; writes the stage points y
+// (kept for the Hessian). Psi is linear in (S_w, S_phi) column by column of S (column c: the
+// sensitivities to I_c, entries 3 r + c), and every column evolves under the same linear map,
+// whose coefficients depend on omega alone (columnRates): so an output of column c depends on
+// column c only, through a 6 x 6 map Phi that is the same for every column, the RK4 step's
+// sensitivity of that linear system at the stage points' omega (model::rk4Sensitivity). The
+// duals, seeded on omega and tau, give the other columns.
+void sensitivityJacobian(const double* block, const double* inertia, const double* gain, double dt,
+                         D6 (&y)[4][kNz], double jac[kPsiRows][kPsiN]) {
+  D6 z[kNz], tau[3], k[3][kNz], out[kNz];
+  seedInformation(block, z, tau);
+  rk4AttitudeInformationStagePoints(z, tau, inertia, gain, dt, y, k);
+  rk4AttitudeInformationFromStagePoints(z, tau, inertia, gain, dt, y, k, out);
+  Mat6 M[4];
+  for (int s = 0; s < 4; ++s) {
+    const double ws[3] = {y[s][0].v, y[s][1].v, y[s][2].v};
+    M[s] = columnRates(ws, inertia, gain);
+  }
+  const Mat6 Phi = Mat6::Identity() + model::rk4Sensitivity(M, M, dt);
   for (int i = 0; i < kPsiRows; ++i) {
-    const int zi = 3 + i;                  // S_w entries 3..11, S_phi entries 12..20
-    const int first = zi < 12 ? 3 : 12;
-    const int r = (zi - first) / 3, c = (zi - first) % 3;
+    const int zi = 3 + i;  // S_w entries 3..11, S_phi entries 12..20
+    const int half = zi < 12 ? 0 : 1;
+    const int r = (zi - 3 - 9 * half) / 3, c = (zi - 3 - 9 * half) % 3;
     double* row = jac[i];
     for (int j = 0; j < kPsiN; ++j) row[j] = 0.0;
     const auto& g = out[zi].g;
     for (int j = 0; j < 3; ++j) row[j] = g(j);            // omega
     for (int j = 0; j < 3; ++j) row[kNz + j] = g(3 + j);  // tau
-    const auto& g0 = out[first + 3 * r].g;                // the same output in column 0
     for (int rp = 0; rp < 3; ++rp) {
-      row[3 + 3 * rp + c] = g0(6 + rp);
-      row[12 + 3 * rp + c] = g0(9 + rp);
+      row[3 + 3 * rp + c] = Phi(3 * half + r, rp);
+      row[12 + 3 * rp + c] = Phi(3 * half + r, 3 + rp);
     }
   }
 }
@@ -116,6 +179,22 @@ struct Triplets {
 
 }  // namespace
 
+const StageForward& PlannerNlp::stageForward(int k, const double* w) const {
+  StageForward& fw = forward_[static_cast<size_t>(k)];
+  const double* block = w + blockIndex(k);
+  if (fw.valid && std::memcmp(fw.block, block, sizeof fw.block) == 0) return fw;
+  std::memcpy(fw.block, block, sizeof fw.block);
+  fw.valid = true;
+  D13 x[kNx], u[model::kNu], kr[3][kNx];
+  seedRigid(block, x, u);
+  rk4RigidStagePoints(x, u, inv_mass_, inertia_, p_.dt, fw.rigid, kr);
+  D6 z[kNz], tau[3], ki[3][kNz];
+  seedInformation(block, z, tau);
+  rk4AttitudeInformationStagePoints(z, tau, inertia_, p_.fisher_model.gain[static_cast<size_t>(k)].data(), p_.dt,
+                                    fw.info, ki);
+  return fw;
+}
+
 int PlannerNlp::jacobian(const double* w, int* rows, int* cols, double* values) const {
   Triplets entries{rows, cols, values};
   auto put = [&entries](int r, int c, double v) { entries.put(r, c, v); };
@@ -127,10 +206,12 @@ int PlannerNlp::jacobian(const double* w, int* rows, int* cols, double* values) 
     const int bn = blockIndex(k + 1);
     const int row = kRowsPerStage * k;
     if (values != nullptr) {
-      const State x = Eigen::Map<const State>(w + b);
-      const model::Input u = Eigen::Map<const model::Input>(w + b + kU);
-      model::rk4Step(x, u, p_.theta, p_.dt, Vec3::Zero(), &A, &B, nullptr);
-      sensitivityJacobian(w + b, inertia_, p_.fisher_model.gain[static_cast<size_t>(k)].data(), p_.dt, psi_jac);
+      StageForward& fw = forward_[static_cast<size_t>(k)];
+      std::memcpy(fw.block, w + b, sizeof fw.block);
+      fw.valid = true;
+      rigidStepJacobian(w + b, inv_mass_, inertia_, p_.dt, fw.rigid, &A, &B);
+      sensitivityJacobian(w + b, inertia_, p_.fisher_model.gain[static_cast<size_t>(k)].data(), p_.dt, fw.info,
+                          psi_jac);
     }
     for (int i = 0; i < kNx; ++i) {
       put(row + i, bn + i, 1.0);
@@ -240,16 +321,14 @@ int PlannerNlp::hessian(const double* w, double sigma, const double* lambda, int
       if (k < p_.N) {
         for (int i = 0; i < 6; ++i) H(kU + i, kU + i) += sigma * 2.0 * p_.r_input(i);
         const int row = kRowsPerStage * k;
+        const StageForward& fw = stageForward(k, w);
         // Rigid-body step: Hessian of -lambda^T Phi as the forward derivative of its reverse-mode gradient.
         // Seeded on (q, omega, u) (kPhiMap): the rates do not depend on r and v.
-        using D1 = Dual<kPhiN, false>;
-        D1 xd[kNx], ud[model::kNu], xb[kNx], ub[model::kNu];
+        D13 xd[kNx], ud[model::kNu], xb[kNx], ub[model::kNu];
         double mlam[kNx];
-        for (int i = 0; i < kQuat; ++i) xd[i] = D1(w[b + i]);
-        for (int i = kQuat; i < kNx; ++i) xd[i] = D1::variable(w[b + i], i - kQuat);
-        for (int i = 0; i < model::kNu; ++i) ud[i] = D1::variable(w[b + kU + i], kPhiState + i);
+        seedRigid(w + b, xd, ud);
         for (int i = 0; i < kNx; ++i) mlam[i] = -lambda[row + i];
-        rk4RigidVjp(xd, ud, inv_mass_, inertia_, p_.dt, mlam, xb, ub);
+        rk4RigidVjpAt(fw.rigid, ud, inv_mass_, inertia_, p_.dt, mlam, xb, ub);
         for (int a = 0; a < kPhiN; ++a) {
           const auto& g = a < kPhiState ? xb[kQuat + a].g : ub[a - kPhiState].g;
           for (int c = 0; c < kPhiN; ++c) H(kPhiMap[a], kPhiMap[c]) += g(c);
@@ -258,17 +337,12 @@ int PlannerNlp::hessian(const double* w, double sigma, const double* lambda, int
         // Hessian of -lambda_S^T Psi as the forward derivative (seeded on z) of its reverse-mode
         // gradient. The gradient's z part gives the (z, z) block, its S part the mixed (S, z)
         // block; the (S, S) block is zero. (The velocity information rows are linear.)
-        using D6f = Dual<6, false>;
-        D6f zz[kNz], tz[3], zb[kNz], tb[3];
-        for (int i = 0; i < 3; ++i) {
-          zz[i] = D6f::variable(w[b + kOmega + i], i);
-          tz[i] = D6f::variable(w[b + kTorque + i], 3 + i);
-        }
-        for (int i = 0; i < kPsiRows; ++i) zz[3 + i] = D6f(w[b + kS + i]);
+        D6 zz[kNz], tz[3], zb[kNz], tb[3];
+        seedInformation(w + b, zz, tz);
         double ml[kNz] = {0.0, 0.0, 0.0};
         for (int i = 0; i < kPsiRows; ++i) ml[3 + i] = -lambda[row + kRowAttitudeInfo + i];
-        rk4AttitudeInformationVjp(zz, tz, inertia_, p_.fisher_model.gain[static_cast<size_t>(k)].data(), p_.dt, ml,
-                                  zb, tb);
+        rk4AttitudeInformationVjpAt(fw.info, tz, inertia_, p_.fisher_model.gain[static_cast<size_t>(k)].data(), p_.dt,
+                                    ml, zb, tb);
         for (int a = 0; a < 6; ++a) {
           const auto& g = a < 3 ? zb[a].g : tb[a - 3].g;
           for (int c = 0; c < 6; ++c) H(kZMap[a], kZMap[c]) += g(c);

@@ -22,8 +22,10 @@
 #include <cmath>
 #include <vector>
 
+#include "rattle/local_planner/dual.h"
 #include "rattle/local_planner/information.h"
 #include "rattle/local_planner/settings.h"
+#include "rattle/local_planner/stage_model.h"
 #include "rattle/model/types.h"
 
 namespace rattle {
@@ -75,6 +77,19 @@ struct PrimalDual {
   bool has_multipliers{false};
 };
 
+/// The forward passes of one stage's nonlinear steps (planner_nlp_derivatives.cpp): the stage
+/// points of the rigid-body step in duals seeded on (q, omega, F, tau) and those of the attitude
+/// information step seeded on (omega, tau), at the stage block `block`. PlannerNlp::jacobian()
+/// writes them; hessian() reuses them when its block is bit for bit the same (the solvers evaluate
+/// the Jacobian and then the Hessian at every iterate), else computes them again.
+struct StageForward {
+  static constexpr int kBlockSize = model::kNx + kNinfo + model::kNu;
+  bool valid{false};
+  double block[kBlockSize]{};
+  Dual<model::kNx, false> rigid[4][model::kNx];
+  Dual<6, false> info[4][kNz];
+};
+
 class PlannerNlp {
  public:
   // Layout of a stage block k: the state x_k, its information states, the input u_k.
@@ -86,6 +101,7 @@ class PlannerNlp {
   /// Equality rows per stage: dynamics (kNx), attitude information (18) and velocity information (3).
   static constexpr int kRowsPerStage = model::kNx + kNinfo;
   static_assert(kW + 3 == kU, "information states: S_w (9), S_phi (9), w (3)");
+  static_assert(kBlock == StageForward::kBlockSize, "StageForward holds one block");
 
   explicit PlannerNlp(const NlpProblem& p);
   /// True when `p` has the layout of the current problem (same N, number of obstacles and world
@@ -145,6 +161,8 @@ class PlannerNlp {
 
  private:
   FisherVec fisherIncrement(const double* w, int k) const;  ///< unscaled dF_k(u_k, S_{k+1})
+  /// The forward passes of stage k < N at w: forward_[k], computed again unless it holds them.
+  const StageForward& stageForward(int k, const double* w) const;
   NlpProblem p_;
   int nobs_{0};
   int n_{0};
@@ -154,6 +172,9 @@ class PlannerNlp {
   double inv_mass_{1.0};
   double inertia_[3]{1.0, 1.0, 1.0};
   mutable std::vector<double> scratch_c_;
+  /// Per stage k < N (sized and invalidated by setProblem()): not safe for concurrent evaluations
+  /// of one PlannerNlp, like scratch_c_.
+  mutable std::vector<StageForward> forward_;
   std::vector<double> scratch_gl_, scratch_gu_, scratch_xl_, scratch_xu_;
 };
 

@@ -89,17 +89,39 @@ void rigidBodyRatesVjp(const T* x, const T* u, double inv_mass, const double* in
   }
 }
 
+/// The stage points of rk4Rigid (model::rk4StagePoints), the forward half of rk4RigidVjp.
+template <typename T>
+void rk4RigidStagePoints(const T* x, const T* u, double inv_mass, const double* inertia, double h,
+                         T (&y)[4][model::kNx], T (&k)[3][model::kNx]) {
+  model::rk4StagePoints<model::kNx>(x, h, [&](int, const T* ys, T* ks) { rigidBodyRates(ys, u, inv_mass, inertia, ks); },
+                                    y, k);
+}
+
+/// The end of rk4Rigid from its stage points (rk4RigidStagePoints at x, u): out = rk4Rigid(x, u).
+template <typename T>
+void rk4RigidFromStagePoints(const T* x, const T* u, double inv_mass, const double* inertia, double h,
+                             const T (&y)[4][model::kNx], const T (&k)[3][model::kNx], T* out) {
+  model::rk4StepFromStagePoints<model::kNx>(
+      x, h, [&](int, const T* ys, T* ks) { rigidBodyRates(ys, u, inv_mass, inertia, ks); }, y, k, out);
+}
+
+/// rk4RigidVjp from the step's stage points y (rk4RigidStagePoints at x, u).
+template <typename T>
+void rk4RigidVjpAt(const T (&y)[4][model::kNx], const T* u, double inv_mass, const double* inertia, double h,
+                   const double* lambda, T* xbar, T* ubar) {
+  for (int i = 0; i < 6; ++i) ubar[i] = T(0.0);
+  model::rk4StepVjp<model::kNx>(
+      y, h, lambda,
+      [&](int, const T* ys, const T* mu, T* ybar) { rigidBodyRatesVjp(ys, u, inv_mass, inertia, mu, ybar, ubar); }, xbar);
+}
+
 /// Gradient of lambda^T rk4Rigid(x, u) with respect to x and u (reverse mode through the stages).
 template <typename T>
 void rk4RigidVjp(const T* x, const T* u, double inv_mass, const double* inertia, double h, const double* lambda,
                  T* xbar, T* ubar) {
   T y[4][model::kNx], k[3][model::kNx];
-  model::rk4StagePoints<model::kNx>(x, h, [&](int, const T* ys, T* ks) { rigidBodyRates(ys, u, inv_mass, inertia, ks); },
-                                    y, k);
-  for (int i = 0; i < 6; ++i) ubar[i] = T(0.0);
-  model::rk4StepVjp<model::kNx>(
-      y, h, lambda,
-      [&](int, const T* ys, const T* mu, T* ybar) { rigidBodyRatesVjp(ys, u, inv_mass, inertia, mu, ybar, ubar); }, xbar);
+  rk4RigidStagePoints(x, u, inv_mass, inertia, h, y, k);
+  rk4RigidVjpAt(y, u, inv_mass, inertia, h, lambda, xbar, ubar);
 }
 
 /// Rates of the omega subsystem and of the filtered inertia sensitivities of the attitude channels;
@@ -205,6 +227,37 @@ void attitudeInformationRatesVjp(const T* z, const T* tau, const double* inertia
   }
 }
 
+/// The stage points of rk4AttitudeInformation (model::rk4StagePoints), the forward half of
+/// rk4AttitudeInformationVjp.
+template <typename T>
+void rk4AttitudeInformationStagePoints(const T* z, const T* tau, const double* inertia, const double* gain, double h,
+                                       T (&y)[4][kNz], T (&k)[3][kNz]) {
+  model::rk4StagePoints<kNz>(
+      z, h, [&](int, const T* ys, T* ks) { attitudeInformationRates(ys, tau, inertia, gain, ks); }, y, k);
+}
+
+/// The end of rk4AttitudeInformation from its stage points (rk4AttitudeInformationStagePoints at
+/// z, tau): out = rk4AttitudeInformation(z, tau).
+template <typename T>
+void rk4AttitudeInformationFromStagePoints(const T* z, const T* tau, const double* inertia, const double* gain,
+                                           double h, const T (&y)[4][kNz], const T (&k)[3][kNz], T* out) {
+  model::rk4StepFromStagePoints<kNz>(
+      z, h, [&](int, const T* ys, T* ks) { attitudeInformationRates(ys, tau, inertia, gain, ks); }, y, k, out);
+}
+
+/// rk4AttitudeInformationVjp from the step's stage points y (rk4AttitudeInformationStagePoints at z, tau).
+template <typename T>
+void rk4AttitudeInformationVjpAt(const T (&y)[4][kNz], const T* tau, const double* inertia, const double* gain,
+                                 double h, const double* lambda, T* zbar, T* taubar) {
+  for (int i = 0; i < 3; ++i) taubar[i] = T(0.0);
+  model::rk4StepVjp<kNz>(
+      y, h, lambda,
+      [&](int, const T* ys, const T* mu, T* ybar) {
+        attitudeInformationRatesVjp(ys, tau, inertia, gain, mu, ybar, taubar);
+      },
+      zbar);
+}
+
 /// Gradient of lambda^T rk4AttitudeInformation(z, tau) with respect to z and tau (reverse mode
 /// through the stages). With T a first-order Dual seeded on (omega, tau), the gradients'
 /// derivatives are the second derivatives of lambda^T Psi: the (omega, tau) block and, in
@@ -213,15 +266,8 @@ template <typename T>
 void rk4AttitudeInformationVjp(const T* z, const T* tau, const double* inertia, const double* gain, double h,
                                const double* lambda, T* zbar, T* taubar) {
   T y[4][kNz], k[3][kNz];
-  model::rk4StagePoints<kNz>(
-      z, h, [&](int, const T* ys, T* ks) { attitudeInformationRates(ys, tau, inertia, gain, ks); }, y, k);
-  for (int i = 0; i < 3; ++i) taubar[i] = T(0.0);
-  model::rk4StepVjp<kNz>(
-      y, h, lambda,
-      [&](int, const T* ys, const T* mu, T* ybar) {
-        attitudeInformationRatesVjp(ys, tau, inertia, gain, mu, ybar, taubar);
-      },
-      zbar);
+  rk4AttitudeInformationStagePoints(z, tau, inertia, gain, h, y, k);
+  rk4AttitudeInformationVjpAt(y, tau, inertia, gain, h, lambda, zbar, taubar);
 }
 
 /// One RK4 step of attitudeInformationRates with tau and the gains held over h;

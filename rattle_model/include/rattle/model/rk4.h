@@ -22,13 +22,21 @@ void rk4StagePoints(const T* x, double h, Rates&& rates, T (&y)[4][N], T (&k)[3]
   }
 }
 
+/// The end of a step from its stage points and k_1..k_3 (rk4StagePoints): out = x+, evaluating k_4
+/// here (out may not alias x).
+template <int N, typename T, typename Rates>
+void rk4StepFromStagePoints(const T* x, double h, Rates&& rates, const T (&y)[4][N], const T (&k)[3][N], T* out) {
+  T k4[N];
+  rates(3, static_cast<const T*>(y[3]), k4);
+  for (int i = 0; i < N; ++i) out[i] = x[i] + (h / 6.0) * (k[0][i] + 2.0 * (k[1][i] + k[2][i]) + k4[i]);
+}
+
 /// One RK4 step of length h: out = x+ (out may not alias x).
 template <int N, typename T, typename Rates>
 void rk4Step(const T* x, double h, Rates&& rates, T* out) {
-  T y[4][N], k[3][N], k4[N];
+  T y[4][N], k[3][N];
   rk4StagePoints<N>(x, h, rates, y, k);
-  rates(3, static_cast<const T*>(y[3]), k4);
-  for (int i = 0; i < N; ++i) out[i] = x[i] + (h / 6.0) * (k[0][i] + 2.0 * (k[1][i] + k[2][i]) + k4[i]);
+  rk4StepFromStagePoints<N>(x, h, rates, y, k, out);
 }
 
 /// Reverse sweep of one step: xbar = lambda^T dx+/dx, with y the stage points (rk4StagePoints).
