@@ -395,6 +395,79 @@ TEST_P(NlpDerivativeTest, LagrangianHessian) {
   }
 }
 
+// The stage rows of the Jacobian against the step maps' own full derivatives, to round-off: the
+// dynamics rows against rk4Step's analytic Jacobians, the attitude information rows against a
+// dual seeded on all of Psi's 24 variables (the NLP uses 6 directions and the column map).
+TEST_P(NlpDerivativeTest, StageJacobianRowsEqualFullStepDerivatives) {
+  Rng rng(GetParam());
+  PlannerNlp nlp(smallProblem(rng, (Theta() << 50, 20, 20, 20).finished(), FisherVariant::kPriorAware));
+  const Eigen::VectorXd w = randomPoint(nlp, rng);
+  const Eigen::MatrixXd J = denseJacobian(nlp, w);
+  const NlpProblem& p = nlp.problem();
+  const double I[3] = {kTheta(1), kTheta(2), kTheta(3)};
+  for (int k = 0; k < p.N; ++k) {
+    const int b = nlp.blockIndex(k);
+    const int row = PlannerNlp::kRowsPerStage * k;
+    const State x = w.segment<13>(b);
+    const Input u = w.segment<6>(b + PlannerNlp::kU);
+    model::StateJac A;
+    model::InputJac B;
+    model::rk4Step(x, u, kTheta, p.dt, Vec3::Zero(), &A, &B, nullptr);
+    EXPECT_LT((J.block<13, 13>(row, b) + A).cwiseAbs().maxCoeff(), 1e-12) << "stage " << k;
+    EXPECT_LT((J.block<13, 6>(row, b + PlannerNlp::kU) + B).cwiseAbs().maxCoeff(), 1e-12) << "stage " << k;
+    using D = Dual<kNz + 3, false>;
+    D z[kNz], tau[3], out[kNz];
+    for (int i = 0; i < kNz; ++i) z[i] = D::variable(w(b + 10 + i), i);  // omega, S_w, S_phi
+    for (int i = 0; i < 3; ++i) tau[i] = D::variable(w(b + PlannerNlp::kU + 3 + i), kNz + i);
+    rk4AttitudeInformation(z, tau, I, p.fisher_model.gain[static_cast<size_t>(k)].data(), p.dt, out);
+    for (int i = 0; i < 18; ++i) {
+      const int r = row + 13 + i;
+      for (int j = 0; j < kNz + 3; ++j) {
+        const int col = j < kNz ? b + 10 + j : b + PlannerNlp::kU + 3 + (j - kNz);
+        EXPECT_NEAR(-J(r, col), out[3 + i].g(j), 1e-12 * (1.0 + std::abs(out[3 + i].g(j))))
+            << "stage " << k << " row " << i << " variable " << j;
+      }
+    }
+  }
+}
+
+// hessian() reuses the stage forward passes of the last jacobian() only at the same point: at
+// another point, after setProblem() with another model, and with no jacobian() call at all its
+// values equal those of a fresh PlannerNlp evaluated there.
+TEST_P(NlpDerivativeTest, HessianReusesJacobianPassesOnlyAtTheSamePoint) {
+  Rng rng(GetParam());
+  NlpProblem p = smallProblem(rng, (Theta() << 50, 20, 20, 20).finished(), FisherVariant::kPriorAware);
+  p.force_constraint = WorldForceConstraint::kWorldBox;
+  PlannerNlp nlp(p);
+  const Eigen::VectorXd w1 = randomPoint(nlp, rng);
+  Eigen::VectorXd w2 = w1;
+  w2(nlp.blockIndex(1) + 11) += 1e-3;  // omega of stage 1 only
+  w2(nlp.blockIndex(2) + PlannerNlp::kS + 4) += 1e-3;  // an S_w entry of stage 2 only
+  const Eigen::VectorXd lambda = Eigen::VectorXd::Random(nlp.numConstraints());
+  const int nnz = nlp.hessianNonzeros();
+  auto fresh = [&](const NlpProblem& prob, const Eigen::VectorXd& w) {
+    PlannerNlp other(prob);
+    std::vector<double> v(static_cast<size_t>(nnz));
+    other.hessian(w.data(), 0.7, lambda.data(), nullptr, nullptr, v.data());
+    return v;
+  };
+  std::vector<double> jv(static_cast<size_t>(nlp.jacobianNonzeros())), hv(static_cast<size_t>(nnz));
+  nlp.jacobian(w1.data(), nullptr, nullptr, jv.data());
+  nlp.hessian(w1.data(), 0.7, lambda.data(), nullptr, nullptr, hv.data());
+  EXPECT_EQ(hv, fresh(p, w1));
+  nlp.hessian(w2.data(), 0.7, lambda.data(), nullptr, nullptr, hv.data());
+  const std::vector<double> h2 = fresh(p, w2);
+  EXPECT_EQ(hv, h2);
+  EXPECT_NE(hv, fresh(p, w1));
+  nlp.jacobian(w1.data(), nullptr, nullptr, jv.data());
+  NlpProblem q = p;
+  q.theta(1) *= 1.1;
+  q.dt = 0.25;
+  nlp.setProblem(q);
+  nlp.hessian(w1.data(), 0.7, lambda.data(), nullptr, nullptr, hv.data());
+  EXPECT_EQ(hv, fresh(q, w1));
+}
+
 INSTANTIATE_TEST_SUITE_P(Seeds, NlpDerivativeTest, ::testing::Values(11u, 12u, 13u));
 
 // The executable world force rows (R(q_k) F_k per world axis, or |F_k|^2): values against the
