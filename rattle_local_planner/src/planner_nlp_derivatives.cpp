@@ -148,10 +148,9 @@ const BlockPattern& blockPattern() {
   return p;
 }
 
-// World force of stage block `block`: variables q then F.
-template <bool kSecond>
-void worldForceStep(const double* block, Dual<7, kSecond>* out) {
-  using D = Dual<7, kSecond>;
+// World force of stage block `block` and its gradient: variables q then F.
+void worldForceStep(const double* block, Dual<7, false>* out) {
+  using D = Dual<7, false>;
   D q[4], f[3];
   for (int i = 0; i < 4; ++i) q[i] = D::variable(block[kQuat + i], i);
   for (int i = 0; i < 3; ++i) f[i] = D::variable(block[kForce + i], 4 + i);
@@ -293,7 +292,7 @@ int PlannerNlp::jacobian(const double* w, int* rows, int* cols, double* values) 
     Dual<7, false> fw[3];
     for (int k = 0; k < p_.N; ++k) {
       const int b = blockIndex(k);
-      if (values != nullptr) worldForceStep<false>(w + b, fw);
+      if (values != nullptr) worldForceStep(w + b, fw);
       for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 7; ++j) put(forceRow(k) + i, b + kWorldForceMap[j], values ? fw[i].g(j) : 0.0);
     }
@@ -358,10 +357,7 @@ int PlannerNlp::hessian(const double* w, double sigma, const double* lambda, int
         for (int i = 0; i < 3; ++i) H(kForce + i, kForce + i) += cm;
         // Executable world force rows (inside the block's (q, F) entries, already in the structure).
         if (p_.force_constraint == WorldForceConstraint::kWorldBox) {
-          Dual<7, true> fw[3];
-          worldForceStep<true>(w + b, fw);
-          const double* lf = lambda + forceRow(k);
-          const Eigen::Matrix<double, 7, 7> Hf = lf[0] * fw[0].h + lf[1] * fw[1].h + lf[2] * fw[2].h;
+          const Eigen::Matrix<double, 7, 7> Hf = worldForceHessian(w + b + kQuat, w + b + kForce, lambda + forceRow(k));
           for (int a = 0; a < 7; ++a)
             for (int c = 0; c < 7; ++c) H(kWorldForceMap[a], kWorldForceMap[c]) += Hf(a, c);
         } else if (p_.force_constraint == WorldForceConstraint::kBall) {

@@ -135,6 +135,21 @@ TEST(StageModel, RigidStepEqualsModelRk4) {
   }
 }
 
+TEST(StageModel, WorldForceHessianEqualsSecondOrderDual) {
+  Rng rng(6);
+  for (int t = 0; t < 20; ++t) {
+    using D = Dual<7, true>;
+    const Eigen::Vector4d q = Eigen::Vector4d::Random() * 1.1;  // not unit: the form is exact anyway
+    const Vec3 f = rng.vec3(0.15), l = rng.vec3(1.0);
+    D qd[4], fd[3], out[3];
+    for (int i = 0; i < 4; ++i) qd[i] = D::variable(q(i), i);
+    for (int i = 0; i < 3; ++i) fd[i] = D::variable(f(i), 4 + i);
+    worldForce(qd, fd, out);
+    const Eigen::Matrix<double, 7, 7> ref = l(0) * out[0].h + l(1) * out[1].h + l(2) * out[2].h;
+    EXPECT_LT((worldForceHessian(q.data(), f.data(), l.data()) - ref).cwiseAbs().maxCoeff(), 1e-14) << ref;
+  }
+}
+
 TEST(StageModel, SensitivityRecursionEqualsRk4StepJacobians) {
   // S_{k+1} = A_k S_k + G_k with rk4Step's exact Jacobians, full 13x4, against the planner's
   // attitude information recursion with zero filter gains: its S_w is the 3x3 omega/inertia

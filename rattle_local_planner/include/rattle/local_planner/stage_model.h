@@ -35,6 +35,31 @@ void worldForce(const T* q, const T* f, T* out) {
   model::rotateQuadratic(q, f, out);
 }
 
+/// Hessian of L^T worldForce(q, F) with respect to (q, F) (q = [w, qv] w first, then F; 7 x 7) in
+/// closed form: L^T R F = s (L.F) + 2 (qv.F)(qv.L) + 2 w qv.(F x L) with s = w^2 - |qv|^2 is
+/// quadratic in q and linear in F, so its (F, F) block is zero.
+inline Eigen::Matrix<double, 7, 7> worldForceHessian(const double* q, const double* f, const double* l) {
+  using V3 = Eigen::Vector3d;
+  const double w = q[0];
+  const V3 qv(q[1], q[2], q[3]), F(f[0], f[1], f[2]), L(l[0], l[1], l[2]);
+  const double lf = L.dot(F);
+  Eigen::Matrix<double, 7, 7> H = Eigen::Matrix<double, 7, 7>::Zero();
+  H(0, 0) = 2.0 * lf;
+  H.block<3, 1>(1, 0) = 2.0 * F.cross(L);
+  H.block<3, 3>(1, 1) = 2.0 * (F * L.transpose() + L * F.transpose());
+  H.block<3, 3>(1, 1).diagonal().array() -= 2.0 * lf;
+  // d/dF of L^T R F = s L + 2 (qv.L) qv + 2 w (L x qv), differentiated in w and qv.
+  H.block<3, 1>(4, 0) = 2.0 * (w * L + L.cross(qv));
+  Eigen::Matrix3d Fq = 2.0 * (qv * L.transpose() - L * qv.transpose());
+  Fq.diagonal().array() += 2.0 * qv.dot(L);
+  Fq += 2.0 * w * model::skew(L);
+  H.block<3, 3>(4, 1) = Fq;
+  H.block<1, 3>(0, 1) = H.block<3, 1>(1, 0).transpose();
+  H.block<1, 3>(0, 4) = H.block<3, 1>(4, 0).transpose();
+  H.block<3, 3>(1, 4) = Fq.transpose();
+  return H;
+}
+
 /// One RK4 step (model::rk4Step) of the rates with u held over h.
 template <typename T>
 void rk4Rigid(const T* x, const T* u, double inv_mass, const double* inertia, double h, T* out) {
