@@ -47,25 +47,34 @@ void seedInformation(const double* block, D6* z, D6* tau) {
 
 // The rates of one column of (S_w, S_phi) (s = [S_w(., c); S_phi(., c)], the sensitivities to I_c)
 // at body rate w: s' = M(w) s + (the column's direct term), with the same M for every column
-// (stage_model.h, attitudeInformationRates).
+// (stage_model.h, attitudeInformationRates). Writes out = M(w) X, row by row from M's four
+// nonzeros per row.
 using Mat6 = Eigen::Matrix<double, 6, 6>;
-Mat6 columnRates(const double* w, const double* inertia, const double* gain) {
-  Mat6 M = Mat6::Zero();
+void columnRatesTimes(const double* w, const double* inertia, const double* gain, const Mat6& X, Mat6* out) {
   for (int i = 0; i < 3; ++i) {
     const int j = (i + 1) % 3;
     const int k = (i + 2) % 3;
     const double ci = -(inertia[k] - inertia[j]) * (1.0 / inertia[i]);
     const double kpp = gain[4 * i], kpw = gain[4 * i + 1], kwp = gain[4 * i + 2], kww = gain[4 * i + 3];
-    M(i, j) = w[k] * ci;
-    M(i, k) = w[j] * ci;
-    M(i, i) = -kww;
-    M(i, 3 + i) = -kwp;
-    M(3 + i, i) = 1.0 - kpw;
-    M(3 + i, 3 + k) = -w[j];
-    M(3 + i, 3 + j) = w[k];
-    M(3 + i, 3 + i) = -kpp;
+    // S_w row i: A(i, j) S_w(j) + A(i, k) S_w(k) - K_ww S_w(i) - K_wp S_phi(i), A(i, j) = w_k ci, A(i, k) = w_j ci.
+    out->row(i) = (w[k] * ci) * X.row(j) + (w[j] * ci) * X.row(k) - kww * X.row(i) - kwp * X.row(3 + i);
+    // S_phi row i: (1 - K_pw) S_w(i) - w_j S_phi(k) + w_k S_phi(j) - K_pp S_phi(i).
+    out->row(3 + i) = (1.0 - kpw) * X.row(i) - w[j] * X.row(3 + k) + w[k] * X.row(3 + j) - kpp * X.row(3 + i);
   }
-  return M;
+}
+
+// Phi = d s+ / d s of the RK4 step of the column system at the stage points' body rates ws[s]:
+// dk_1 = M_1, dk_s = M_s (I + c_s h dk_{s-1}) (c = 1/2, 1/2, 1), Phi = I + (h/6)(dk_1 + 2 dk_2 + 2 dk_3 + dk_4).
+Mat6 columnTransition(const double (&ws)[4][3], const double* inertia, const double* gain, double h) {
+  const double step[3] = {0.5 * h, 0.5 * h, h};
+  const Mat6 I = Mat6::Identity();
+  Mat6 dk[4];
+  columnRatesTimes(ws[0], inertia, gain, I, &dk[0]);
+  for (int s = 1; s < 4; ++s) {
+    const Mat6 X = I + step[s - 1] * dk[s - 1];
+    columnRatesTimes(ws[s], inertia, gain, X, &dk[s]);
+  }
+  return I + (h / 6.0) * (dk[0] + 2.0 * (dk[1] + dk[2]) + dk[3]);
 }
 
 // The Jacobian of the rigid-body step with respect to x and u, from the forward duals: writes the
@@ -99,24 +108,23 @@ void sensitivityJacobian(const double* block, const double* inertia, const doubl
   seedInformation(block, z, tau);
   rk4AttitudeInformationStagePoints(z, tau, inertia, gain, dt, y, k);
   rk4AttitudeInformationFromStagePoints(z, tau, inertia, gain, dt, y, k, out);
-  Mat6 M[4];
-  for (int s = 0; s < 4; ++s) {
-    const double ws[3] = {y[s][0].v, y[s][1].v, y[s][2].v};
-    M[s] = columnRates(ws, inertia, gain);
-  }
-  const Mat6 Phi = Mat6::Identity() + model::rk4Sensitivity(M, M, dt);
+  double ws[4][3];
+  for (int s = 0; s < 4; ++s)
+    for (int i = 0; i < 3; ++i) ws[s][i] = y[s][i].v;
+  const Mat6 Phi = columnTransition(ws, inertia, gain, dt);
   for (int i = 0; i < kPsiRows; ++i) {
     const int zi = 3 + i;  // S_w entries 3..11, S_phi entries 12..20
     const int half = zi < 12 ? 0 : 1;
     const int r = (zi - 3 - 9 * half) / 3, c = (zi - 3 - 9 * half) % 3;
     double* row = jac[i];
-    for (int j = 0; j < kPsiN; ++j) row[j] = 0.0;
     const auto& g = out[zi].g;
     for (int j = 0; j < 3; ++j) row[j] = g(j);            // omega
     for (int j = 0; j < 3; ++j) row[kNz + j] = g(3 + j);  // tau
     for (int rp = 0; rp < 3; ++rp) {
-      row[3 + 3 * rp + c] = Phi(3 * half + r, rp);
-      row[12 + 3 * rp + c] = Phi(3 * half + r, 3 + rp);
+      for (int cp = 0; cp < 3; ++cp) {
+        row[3 + 3 * rp + cp] = cp == c ? Phi(3 * half + r, rp) : 0.0;
+        row[12 + 3 * rp + cp] = cp == c ? Phi(3 * half + r, 3 + rp) : 0.0;
+      }
     }
   }
 }
@@ -141,7 +149,20 @@ struct BlockPattern {
           mark(kS + 3 * r + a, kS + 3 * r + c);
           mark(kP + 3 * r + a, kP + 3 * r + c);
         }
+    // The lower-triangle entries the Hessian writes per block, row by row (see hessian()).
+    for (int a = 0; a < B; ++a) {
+      for (int c = 0; c <= a; ++c) {
+        if (nz[a][c] || (a >= kQuat && c >= kQuat)) {
+          row[kept] = a;
+          col[kept] = c;
+          ++kept;
+        }
+      }
+    }
   }
+  int kept{0};
+  int row[PlannerNlp::kBlock * PlannerNlp::kBlock];
+  int col[PlannerNlp::kBlock * PlannerNlp::kBlock];
 };
 const BlockPattern& blockPattern() {
   static const BlockPattern p;
@@ -158,17 +179,22 @@ void worldForceStep(const double* block, Dual<7, false>* out) {
 }
 constexpr int kWorldForceMap[7] = {kQuat, kQuat + 1, kQuat + 2, kQuat + 3, kForce, kForce + 1, kForce + 2};
 
-/// A sparse matrix written entry by entry: its structure (rows, cols) when values is null, else its
-/// values (neither when both are null); counts the entries.
-struct Triplets {
-  int* rows;
-  int* cols;
+/// Where the entries of a sparse matrix go, entry by entry, counting them: its values (ValueSink)
+/// or its structure (StructureSink; nothing but the count when rows is null). The bodies of
+/// jacobian() and hessian() are written once for both, so writing a value does not branch.
+struct ValueSink {
+  static constexpr bool kValues = true;
   double* values;
   int count{0};
-  void put(int r, int c, double v) {
-    if (values != nullptr) {
-      values[count] = v;
-    } else if (rows != nullptr) {
+  void put(int, int, double v) { values[count++] = v; }
+};
+struct StructureSink {
+  static constexpr bool kValues = false;
+  int* rows;
+  int* cols;
+  int count{0};
+  void put(int r, int c, double) {
+    if (rows != nullptr) {
       rows[count] = r;
       cols[count] = c;
     }
@@ -195,8 +221,20 @@ const StageForward& PlannerNlp::stageForward(int k, const double* w) const {
 }
 
 int PlannerNlp::jacobian(const double* w, int* rows, int* cols, double* values) const {
-  Triplets entries{rows, cols, values};
-  auto put = [&entries](int r, int c, double v) { entries.put(r, c, v); };
+  if (values != nullptr) {
+    ValueSink sink{values};
+    jacobianEntries(w, sink);
+    return sink.count;
+  }
+  StructureSink sink{rows, cols};
+  jacobianEntries(nullptr, sink);
+  return sink.count;
+}
+
+template <class Sink>
+void PlannerNlp::jacobianEntries(const double* w, Sink& sink) const {
+  constexpr bool values = Sink::kValues;
+  auto put = [&sink](int r, int c, double v) { sink.put(r, c, v); };
   model::StateJac A = model::StateJac::Zero();
   model::InputJac B = model::InputJac::Zero();
   double psi_jac[kPsiRows][kPsiN] = {};
@@ -204,7 +242,7 @@ int PlannerNlp::jacobian(const double* w, int* rows, int* cols, double* values) 
     const int b = blockIndex(k);
     const int bn = blockIndex(k + 1);
     const int row = kRowsPerStage * k;
-    if (values != nullptr) {
+    if constexpr (values) {
       StageForward& fw = forward_[static_cast<size_t>(k)];
       std::memcpy(fw.block, w + b, sizeof fw.block);
       fw.valid = true;
@@ -276,7 +314,7 @@ int PlannerNlp::jacobian(const double* w, int* rows, int* cols, double* values) 
       const int row = obstacleRow(k, j);
       Vec3 n = Vec3::Zero(), d = Vec3::Zero(), Qn = Vec3::Zero();
       double s = 1.0;
-      if (values != nullptr) {
+      if constexpr (values) {
         const auto& ob = p_.obstacles[static_cast<size_t>(j)];
         n = Eigen::Map<const Vec3>(w + ni);
         d = Eigen::Map<const Vec3>(w + pb) - ob.center_world;
@@ -292,7 +330,7 @@ int PlannerNlp::jacobian(const double* w, int* rows, int* cols, double* values) 
     Dual<7, false> fw[3];
     for (int k = 0; k < p_.N; ++k) {
       const int b = blockIndex(k);
-      if (values != nullptr) worldForceStep(w + b, fw);
+      if constexpr (values) worldForceStep(w + b, fw);
       for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 7; ++j) put(forceRow(k) + i, b + kWorldForceMap[j], values ? fw[i].g(j) : 0.0);
     }
@@ -302,18 +340,29 @@ int PlannerNlp::jacobian(const double* w, int* rows, int* cols, double* values) 
       for (int j = 0; j < 3; ++j) put(forceRow(k), b + kU + j, values ? 2.0 * w[b + kU + j] : 0.0);
     }
   }
-  return entries.count;
 }
 
 int PlannerNlp::hessian(const double* w, double sigma, const double* lambda, int* rows, int* cols,
                         double* values) const {
-  Triplets entries{rows, cols, values};
-  auto put = [&entries](int r, int c, double v) { entries.put(r, c, v); };
+  if (values != nullptr) {
+    ValueSink sink{values};
+    hessianEntries(w, sigma, lambda, sink);
+    return sink.count;
+  }
+  StructureSink sink{rows, cols};
+  hessianEntries(nullptr, sigma, nullptr, sink);
+  return sink.count;
+}
+
+template <class Sink>
+void PlannerNlp::hessianEntries(const double* w, double sigma, const double* lambda, Sink& sink) const {
+  constexpr bool values = Sink::kValues;
+  auto put = [&sink](int r, int c, double v) { sink.put(r, c, v); };
   constexpr int kStage = kBlock;  // x, S, u
   Eigen::Matrix<double, kStage, kStage> H;
   for (int k = 0; k <= p_.N; ++k) {
     const int b = blockIndex(k);
-    if (values != nullptr) {
+    if constexpr (values) {
       H.setZero();
       const auto& Q = k == p_.N ? p_.q_terminal : p_.q_stage;
       for (int i = 0; i < kNx; ++i) H(i, i) += sigma * 2.0 * Q(i);
@@ -397,15 +446,11 @@ int PlannerNlp::hessian(const double* w, double sigma, const double* lambda, int
     // bench: cold 1180 ms / warm 200 ms median against 407 / 68 ms with this pattern; the whole
     // block dense: 552 / 92 ms).
     const BlockPattern& pat = blockPattern();
-    for (int a = 0; a < kStage; ++a) {
-      for (int c = 0; c <= a; ++c) {
-        if (pat.nz[a][c] || (a >= kQuat && c >= kQuat)) put(b + a, b + c, values ? H(a, c) : 0.0);
-      }
-    }
+    for (int e = 0; e < pat.kept; ++e) put(b + pat.row[e], b + pat.col[e], values ? H(pat.row[e], pat.col[e]) : 0.0);
   }
   const int fi = fisherIndex();
   FisherHess Hf = FisherHess::Zero();
-  if (values != nullptr) {
+  if constexpr (values) {
     const FisherVec f = Eigen::Map<const FisherVec>(w + fi).cwiseProduct(p_.fisher_scale);
     p_.information.evaluate(f, nullptr, &Hf);
     Hf = sigma * p_.fisher_scale.asDiagonal() * Hf * p_.fisher_scale.asDiagonal();
@@ -419,7 +464,7 @@ int PlannerNlp::hessian(const double* w, double sigma, const double* lambda, int
       const int row = obstacleRow(k, j);
       double l1 = 0.0;
       Mat3 Hn = Mat3::Zero();
-      if (values != nullptr) {
+      if constexpr (values) {
         const auto& ob = p_.obstacles[static_cast<size_t>(j)];
         l1 = lambda[row];
         const double l2 = lambda[row + 1];
@@ -434,7 +479,6 @@ int PlannerNlp::hessian(const double* w, double sigma, const double* lambda, int
         for (int c = 0; c <= a; ++c) put(ni + a, ni + c, Hn(a, c));
     }
   }
-  return entries.count;
 }
 
 

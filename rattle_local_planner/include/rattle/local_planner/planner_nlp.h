@@ -161,6 +161,12 @@ class PlannerNlp {
 
  private:
   FisherVec fisherIncrement(const double* w, int k) const;  ///< unscaled dF_k(u_k, S_{k+1})
+  /// The bodies of jacobian() and hessian() for one kind of output (values or structure; w and
+  /// lambda are null for the structure), planner_nlp_derivatives.cpp.
+  template <class Sink>
+  void jacobianEntries(const double* w, Sink& sink) const;
+  template <class Sink>
+  void hessianEntries(const double* w, double sigma, const double* lambda, Sink& sink) const;
   /// The forward passes of stage k < N at w: forward_[k], computed again unless it holds them.
   const StageForward& stageForward(int k, const double* w) const;
   NlpProblem p_;
