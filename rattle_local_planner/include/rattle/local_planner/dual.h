@@ -25,15 +25,19 @@ namespace dual_detail {
 /// The members of a Dual: value and gradient, and the Hessian when kSecond.
 template <int N, bool kSecond>
 struct Parts {
+  static constexpr int kG = N;
   using Vec = Eigen::Matrix<double, N, 1>;
   using Mat = Eigen::Matrix<double, N, N>;
   double v;
   Vec g;
   Mat h;
 };
+/// First order: the gradient padded to an even length (a zero last entry when N is odd), so that
+/// every operation on it runs in pairs of doubles.
 template <int N>
 struct Parts<N, false> {
-  using Vec = Eigen::Matrix<double, N, 1>;
+  static constexpr int kG = N + (N & 1);
+  using Vec = Eigen::Matrix<double, kG, 1>;
   double v;
   Vec g;
 };
@@ -45,6 +49,7 @@ struct Dual : dual_detail::Parts<N, kSecond> {
   using Base = dual_detail::Parts<N, kSecond>;
   using typename Base::Vec;
   using Base::g;
+  using Base::kG;
   using Base::v;
   /// Marks a constructor that leaves the coefficients unset (the operators below write them all).
   struct Uninitialised {};
@@ -70,7 +75,7 @@ struct Dual : dual_detail::Parts<N, kSecond> {
 
   RATTLE_DUAL_INLINE Dual& operator+=(const Dual& o) {
     v += o.v;
-    for (int i = 0; i < N; ++i) gd()[i] += o.gd()[i];
+    for (int i = 0; i < kG; ++i) gd()[i] += o.gd()[i];
     if constexpr (kSecond) {
       for (int i = 0; i < kH; ++i) hd()[i] += o.hd()[i];
     }
@@ -78,7 +83,7 @@ struct Dual : dual_detail::Parts<N, kSecond> {
   }
   RATTLE_DUAL_INLINE Dual& operator-=(const Dual& o) {
     v -= o.v;
-    for (int i = 0; i < N; ++i) gd()[i] -= o.gd()[i];
+    for (int i = 0; i < kG; ++i) gd()[i] -= o.gd()[i];
     if constexpr (kSecond) {
       for (int i = 0; i < kH; ++i) hd()[i] -= o.hd()[i];
     }
@@ -86,7 +91,7 @@ struct Dual : dual_detail::Parts<N, kSecond> {
   }
   RATTLE_DUAL_INLINE Dual& operator*=(double c) {
     v *= c;
-    for (int i = 0; i < N; ++i) gd()[i] *= c;
+    for (int i = 0; i < kG; ++i) gd()[i] *= c;
     if constexpr (kSecond) {
       for (int i = 0; i < kH; ++i) hd()[i] *= c;
     }
@@ -98,7 +103,7 @@ template <int N, bool S>
 RATTLE_DUAL_INLINE Dual<N, S> operator+(const Dual<N, S>& a, const Dual<N, S>& b) {
   Dual<N, S> r{typename Dual<N, S>::Uninitialised{}};
   r.v = a.v + b.v;
-  for (int i = 0; i < N; ++i) r.gd()[i] = a.gd()[i] + b.gd()[i];
+  for (int i = 0; i < Dual<N, S>::kG; ++i) r.gd()[i] = a.gd()[i] + b.gd()[i];
   if constexpr (S) {
     for (int i = 0; i < Dual<N, S>::kH; ++i) r.hd()[i] = a.hd()[i] + b.hd()[i];
   }
@@ -108,7 +113,7 @@ template <int N, bool S>
 RATTLE_DUAL_INLINE Dual<N, S> operator-(const Dual<N, S>& a, const Dual<N, S>& b) {
   Dual<N, S> r{typename Dual<N, S>::Uninitialised{}};
   r.v = a.v - b.v;
-  for (int i = 0; i < N; ++i) r.gd()[i] = a.gd()[i] - b.gd()[i];
+  for (int i = 0; i < Dual<N, S>::kG; ++i) r.gd()[i] = a.gd()[i] - b.gd()[i];
   if constexpr (S) {
     for (int i = 0; i < Dual<N, S>::kH; ++i) r.hd()[i] = a.hd()[i] - b.hd()[i];
   }
@@ -118,7 +123,7 @@ template <int N, bool S>
 RATTLE_DUAL_INLINE Dual<N, S> operator*(const Dual<N, S>& a, double c) {
   Dual<N, S> r{typename Dual<N, S>::Uninitialised{}};
   r.v = a.v * c;
-  for (int i = 0; i < N; ++i) r.gd()[i] = a.gd()[i] * c;
+  for (int i = 0; i < Dual<N, S>::kG; ++i) r.gd()[i] = a.gd()[i] * c;
   if constexpr (S) {
     for (int i = 0; i < Dual<N, S>::kH; ++i) r.hd()[i] = a.hd()[i] * c;
   }
@@ -150,7 +155,7 @@ RATTLE_DUAL_INLINE Dual<N, S> operator*(const Dual<N, S>& a, const Dual<N, S>& b
   r.v = av * bv;
   const double* ag = a.gd();
   const double* bg = b.gd();
-  for (int i = 0; i < N; ++i) r.gd()[i] = av * bg[i] + bv * ag[i];
+  for (int i = 0; i < Dual<N, S>::kG; ++i) r.gd()[i] = av * bg[i] + bv * ag[i];
   if constexpr (S) {
     // Column-major: h(i, j) at i + N j.
     const double* ah = a.hd();
