@@ -110,11 +110,11 @@ void PlannerNlp::constraints(const double* w, double* c) const {
   for (int k = 0; k < p_.N; ++k) {
     const int b = blockIndex(k);
     const int bn = blockIndex(k + 1);
-    const State x = Eigen::Map<const State>(w + b);
-    const model::Input u = Eigen::Map<const model::Input>(w + b + kU);
-    const State xn = model::rk4Step(x, u, p_.theta, p_.dt);
+    // The model's rk4Step (c = 0) without its mass matrix and Jacobian machinery: the same rates.
+    double xn[kNx];
+    rk4Rigid(w + b, w + b + kU, inv_mass_, inertia_, p_.dt, xn);
     const int row = kRowsPerStage * k;
-    for (int i = 0; i < kNx; ++i) c[row + i] = w[bn + i] - xn(i);
+    for (int i = 0; i < kNx; ++i) c[row + i] = w[bn + i] - xn[i];
     double z[kNz];
     double tau[3];
     for (int i = 0; i < kNz; ++i) z[i] = w[b + psiVar(i)];
