@@ -67,14 +67,15 @@ void rk4Rigid(const T* x, const T* u, double inv_mass, const double* inertia, do
 }
 
 /// Vector-Jacobian product of rigidBodyRates: xbar += mu^T df/dx, ubar += mu^T df/du
-/// (the reverse-mode derivative, written by hand from the rates above).
-template <typename T>
-void rigidBodyRatesVjp(const T* x, const T* u, double inv_mass, const double* inertia, const T* mu, T* xbar,
+/// (the reverse-mode derivative, written by hand from the rates above). mu is of type T or double
+/// (a constant: model::rk4StepVjp's last stage).
+template <typename T, typename M>
+void rigidBodyRatesVjp(const T* x, const T* u, double inv_mass, const double* inertia, const M* mu, T* xbar,
                        T* ubar) {
   const T& qw = x[6];
   const T qv[3] = {x[7], x[8], x[9]};
   const T a[3] = {u[0] * inv_mass, u[1] * inv_mass, u[2] * inv_mass};
-  const T* mv = mu + 3;
+  const M* mv = mu + 3;
   // r rows: f_r = v.
   for (int i = 0; i < 3; ++i) xbar[3 + i] += mu[i];
   // v rows: mu_v . R(q) a = (w^2 - |qv|^2)(mu.a) + 2 (qv.a)(qv.mu) + 2 w mu.(qv x a)
@@ -92,8 +93,8 @@ void rigidBodyRatesVjp(const T* x, const T* u, double inv_mass, const double* in
   }
   // q rows: 0.5 (-mu_w (qv.w) + mu_qv.(qw w + qv x w))
   const T* w = x + 10;
-  const T& mw = mu[6];
-  const T* mq = mu + 7;
+  const M& mw = mu[6];
+  const M* mq = mu + 7;
   const T wxm[3] = {w[1] * mq[2] - w[2] * mq[1], w[2] * mq[0] - w[0] * mq[2], w[0] * mq[1] - w[1] * mq[0]};
   const T mqxq[3] = {mq[1] * qv[2] - mq[2] * qv[1], mq[2] * qv[0] - mq[0] * qv[2], mq[0] * qv[1] - mq[1] * qv[0]};
   xbar[6] += 0.5 * (mq[0] * w[0] + mq[1] * w[1] + mq[2] * w[2]);
@@ -107,7 +108,7 @@ void rigidBodyRatesVjp(const T* x, const T* u, double inv_mass, const double* in
     const int k = (i + 2) % 3;
     const double inv = 1.0 / inertia[i];
     const double cij = -(inertia[k] - inertia[j]) * inv;
-    const T& m = mu[10 + i];
+    const M& m = mu[10 + i];
     ubar[3 + i] += m * inv;
     xbar[10 + j] += m * (x[10 + k] * cij);
     xbar[10 + k] += m * (x[10 + j] * cij);
@@ -137,7 +138,8 @@ void rk4RigidVjpAt(const T (&y)[4][model::kNx], const T* u, double inv_mass, con
   for (int i = 0; i < 6; ++i) ubar[i] = T(0.0);
   model::rk4StepVjp<model::kNx>(
       y, h, lambda,
-      [&](int, const T* ys, const T* mu, T* ybar) { rigidBodyRatesVjp(ys, u, inv_mass, inertia, mu, ybar, ubar); }, xbar);
+      [&](int, const T* ys, const auto* mu, T* ybar) { rigidBodyRatesVjp(ys, u, inv_mass, inertia, mu, ybar, ubar); },
+      xbar);
 }
 
 /// Gradient of lambda^T rk4Rigid(x, u) with respect to x and u (reverse mode through the stages).
@@ -198,16 +200,16 @@ void attitudeInformationRates(const T* z, const T* tau, const double* inertia, c
 }
 
 /// Vector-Jacobian product of attitudeInformationRates: zbar += mu^T dzd/dz, taubar += mu^T dzd/dtau
-/// (reverse mode, written by hand from the rates above).
-template <typename T>
-void attitudeInformationRatesVjp(const T* z, const T* tau, const double* inertia, const double* gain, const T* mu,
+/// (reverse mode, written by hand from the rates above). mu is of type T or double (a constant).
+template <typename T, typename M>
+void attitudeInformationRatesVjp(const T* z, const T* tau, const double* inertia, const double* gain, const M* mu,
                                  T* zbar, T* taubar) {
   (void)tau;
   const T* w = z;
   const T* S = z + 3;
   const T* P = z + 12;
-  const T* mS = mu + 3;
-  const T* mP = mu + 12;
+  const M* mS = mu + 3;
+  const M* mP = mu + 12;
   T* wbar = zbar;
   T* Sbar = zbar + 3;
   T* Pbar = zbar + 12;
@@ -239,7 +241,7 @@ void attitudeInformationRatesVjp(const T* z, const T* tau, const double* inertia
     // S_phi rows: (1 - K_pw) S(i, c) - w_j P(k, c) + w_k P(j, c) - K_pp P(i, c).
     T pk = T(0.0), pj = T(0.0);
     for (int c = 0; c < 3; ++c) {
-      const T& m = mP[3 * i + c];
+      const M& m = mP[3 * i + c];
       Sbar[3 * i + c] += m * (1.0 - kpw);
       Pbar[3 * k + c] -= m * w[j];
       Pbar[3 * j + c] += m * w[k];
@@ -277,7 +279,7 @@ void rk4AttitudeInformationVjpAt(const T (&y)[4][kNz], const T* tau, const doubl
   for (int i = 0; i < 3; ++i) taubar[i] = T(0.0);
   model::rk4StepVjp<kNz>(
       y, h, lambda,
-      [&](int, const T* ys, const T* mu, T* ybar) {
+      [&](int, const T* ys, const auto* mu, T* ybar) {
         attitudeInformationRatesVjp(ys, tau, inertia, gain, mu, ybar, taubar);
       },
       zbar);

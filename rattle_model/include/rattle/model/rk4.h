@@ -41,19 +41,27 @@ void rk4Step(const T* x, double h, Rates&& rates, T* out) {
 
 /// Reverse sweep of one step: xbar = lambda^T dx+/dx, with y the stage points (rk4StagePoints).
 /// `rates_vjp(s, y_s, mu, ybar)` adds mu^T df/dy at y_s to ybar (and may accumulate the
-/// derivatives of held inputs itself).
+/// derivatives of held inputs itself). At the last stage mu = lambda h / 6 does not depend on x:
+/// it comes as a `const double*` there (cheaper products when T carries derivatives), as a
+/// `const T*` at the other stages, so rates_vjp takes either.
 template <int N, typename T, typename RatesVjp>
 void rk4StepVjp(const T (&y)[4][N], double h, const double* lambda, RatesVjp&& rates_vjp, T* xbar) {
-  const double divisor[4] = {6.0, 3.0, 3.0, 6.0};  // x+ = x + h (k_1 / 6 + k_2 / 3 + k_3 / 3 + k_4 / 6)
+  const double divisor[3] = {6.0, 3.0, 3.0};  // x+ = x + h (k_1 / 6 + k_2 / 3 + k_3 / 3 + k_4 / 6)
   const double step[3] = {0.5 * h, 0.5 * h, h};  // y_{s+1} = x + step[s] k_s
-  T kb[4][N], yb[N];
+  T kb[3][N], yb[N];
+  double kb4[N];
   for (int i = 0; i < N; ++i) {
     xbar[i] = T(lambda[i]);
-    for (int s = 0; s < 4; ++s) kb[s][i] = T(lambda[i] * h / divisor[s]);
+    for (int s = 0; s < 3; ++s) kb[s][i] = T(lambda[i] * h / divisor[s]);
+    kb4[i] = lambda[i] * h / 6.0;
   }
   for (int s = 3; s >= 0; --s) {
     for (int i = 0; i < N; ++i) yb[i] = T(0.0);
-    rates_vjp(s, static_cast<const T*>(y[s]), static_cast<const T*>(kb[s]), yb);
+    if (s == 3) {
+      rates_vjp(s, static_cast<const T*>(y[s]), static_cast<const double*>(kb4), yb);
+    } else {
+      rates_vjp(s, static_cast<const T*>(y[s]), static_cast<const T*>(kb[s]), yb);
+    }
     for (int i = 0; i < N; ++i) {
       xbar[i] += yb[i];
       if (s > 0) kb[s - 1][i] += step[s - 1] * yb[i];
