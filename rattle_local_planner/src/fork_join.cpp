@@ -1,10 +1,23 @@
 #include "rattle/local_planner/fork_join.h"
 
-#include <exception>
+#include <chrono>
 #include <stdexcept>
 
 namespace rattle {
 namespace local_planner {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+/// Polls `done` for up to `seconds`; true when it held.
+template <class Pred>
+bool pollFor(double seconds, Pred done) {
+  const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+  for (int i = 0;; ++i) {
+    if (done()) return true;
+    if ((i & 63) == 63 && Clock::now() >= until) return done();
+  }
+}
+}  // namespace
 
 ForkJoin::ForkJoin(bool threaded) {
   if (threaded) thread_ = std::thread(&ForkJoin::loop, this);
@@ -21,29 +34,33 @@ ForkJoin::~ForkJoin() {
 }
 
 void ForkJoin::start(void (*fn)(void*), void* ctx) {
-  std::unique_lock<std::mutex> lock(mutex_);
   if (pending_) throw std::logic_error("ForkJoin::fork: the previous job was not joined");
   fn_ = fn;
   ctx_ = ctx;
-  pending_ = true;
-  running_ = thread_.joinable();
   error_ = nullptr;
-  lock.unlock();
-  if (thread_.joinable()) wake_.notify_one();
+  pending_ = true;
+  if (!thread_.joinable()) return;
+  state_.store(kPosted, std::memory_order_release);
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (sleeping_) wake_.notify_one();
 }
 
 void ForkJoin::join() {
-  std::unique_lock<std::mutex> lock(mutex_);
   if (!pending_) return;
-  if (thread_.joinable()) {
-    done_.wait(lock, [this] { return !running_; });
-  } else {
-    lock.unlock();
-    std::exception_ptr err = runJob();
-    lock.lock();
-    error_ = err;
-  }
   pending_ = false;
+  if (!thread_.joinable()) {
+    std::exception_ptr e = runJob();
+    if (e) std::rethrow_exception(e);
+    return;
+  }
+  auto finished = [this] { return state_.load(std::memory_order_acquire) == kDone; };
+  if (!pollFor(kSpinSeconds, finished)) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    waiting_ = true;
+    done_.wait(lock, finished);
+    waiting_ = false;
+  }
+  state_.store(kIdle, std::memory_order_relaxed);
   if (error_) {
     std::exception_ptr e = error_;
     error_ = nullptr;
@@ -61,16 +78,19 @@ std::exception_ptr ForkJoin::runJob() {
 }
 
 void ForkJoin::loop() {
-  std::unique_lock<std::mutex> lock(mutex_);
+  auto posted = [this] { return state_.load(std::memory_order_acquire) == kPosted; };
   for (;;) {
-    wake_.wait(lock, [this] { return stop_ || running_; });
-    if (stop_) return;
-    lock.unlock();
-    std::exception_ptr err = runJob();
-    lock.lock();
-    error_ = err;
-    running_ = false;
-    done_.notify_one();
+    if (!pollFor(kSpinSeconds, posted)) {
+      std::unique_lock<std::mutex> lock(mutex_);
+      sleeping_ = true;
+      wake_.wait(lock, [&] { return stop_ || posted(); });
+      sleeping_ = false;
+      if (stop_) return;
+    }
+    error_ = runJob();
+    state_.store(kDone, std::memory_order_release);
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (waiting_) done_.notify_one();
   }
 }
 

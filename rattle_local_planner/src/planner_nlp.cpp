@@ -22,6 +22,8 @@ PlannerNlp::PlannerNlp(const NlpProblem& p) : p_(p) {
   m_ = kRowsPerStage * p_.N + kNf + 2 * p_.N * nobs_ + forceRowsPerStage(p_.force_constraint) * p_.N;
   nnz_jac_ = jacobian(nullptr, nullptr, nullptr, nullptr);
   nnz_h_ = hessian(nullptr, 0.0, nullptr, nullptr, nullptr, nullptr);
+  jac_per_stage_ = stageJacobianEntries();
+  hess_per_block_ = blockHessianEntries();
   scratch_c_.resize(static_cast<size_t>(m_));
   scratch_gl_.resize(static_cast<size_t>(m_));
   scratch_gu_.resize(static_cast<size_t>(m_));

@@ -6,6 +6,8 @@
 #include "nlp_layout.h"
 #include "rattle/local_planner/dual.h"
 #include "rattle/local_planner/planner_nlp.h"
+
+#include <stdexcept>
 #include "rattle/local_planner/stage_model.h"
 #include "rattle/model/rigid_body.h"
 
@@ -220,25 +222,56 @@ const StageForward& PlannerNlp::stageForward(int k, const double* w) const {
   return fw;
 }
 
-int PlannerNlp::jacobian(const double* w, int* rows, int* cols, double* values) const {
+int PlannerNlp::stageJacobianEntries() const {
+  StructureSink one{nullptr, nullptr}, all{nullptr, nullptr};
+  jacobianStages(nullptr, 0, 1, one);
+  jacobianStages(nullptr, 0, p_.N, all);
+  if (all.count != p_.N * one.count) throw std::logic_error("PlannerNlp: stages with different Jacobian entry counts");
+  return one.count;
+}
+
+int PlannerNlp::blockHessianEntries() const {
+  StructureSink one{nullptr, nullptr}, all{nullptr, nullptr};
+  hessianBlocks(nullptr, 0.0, nullptr, 0, 1, one);
+  hessianBlocks(nullptr, 0.0, nullptr, 0, p_.N + 1, all);
+  if (all.count != (p_.N + 1) * one.count) throw std::logic_error("PlannerNlp: blocks with different Hessian entry counts");
+  return one.count;
+}
+
+int PlannerNlp::jacobian(const double* w, int* rows, int* cols, double* values, ForkJoin* fj) const {
   if (values != nullptr) {
+    // The stage rows come first, the same number of entries per stage: the helper thread (if any)
+    // writes the second half of the stages' entries in place while this one writes the rest.
+    const int half = p_.N / 2;
+    ValueSink tail{values + static_cast<std::ptrdiff_t>(half) * jac_per_stage_};
+    auto second = [&]() { jacobianStages(w, half, p_.N, tail); };
+    const bool split = fj != nullptr && fj->threaded();
+    if (split) fj->fork(second);
     ValueSink sink{values};
-    jacobianEntries(w, sink);
+    jacobianStages(w, 0, half, sink);
+    if (split) {
+      fj->join();
+    } else {
+      second();
+    }
+    sink.count += tail.count;
+    jacobianOther(w, sink);
     return sink.count;
   }
   StructureSink sink{rows, cols};
-  jacobianEntries(nullptr, sink);
+  jacobianStages(nullptr, 0, p_.N, sink);
+  jacobianOther(nullptr, sink);
   return sink.count;
 }
 
 template <class Sink>
-void PlannerNlp::jacobianEntries(const double* w, Sink& sink) const {
+void PlannerNlp::jacobianStages(const double* w, int k0, int k1, Sink& sink) const {
   constexpr bool values = Sink::kValues;
   auto put = [&sink](int r, int c, double v) { sink.put(r, c, v); };
   model::StateJac A = model::StateJac::Zero();
   model::InputJac B = model::InputJac::Zero();
   double psi_jac[kPsiRows][kPsiN] = {};
-  for (int k = 0; k < p_.N; ++k) {
+  for (int k = k0; k < k1; ++k) {
     const int b = blockIndex(k);
     const int bn = blockIndex(k + 1);
     const int row = kRowsPerStage * k;
@@ -270,6 +303,12 @@ void PlannerNlp::jacobianEntries(const double* w, Sink& sink) const {
       put(r, b + kVel + i, bk);
     }
   }
+}
+
+template <class Sink>
+void PlannerNlp::jacobianOther(const double* w, Sink& sink) const {
+  constexpr bool values = Sink::kValues;
+  auto put = [&sink](int r, int c, double v) { sink.put(r, c, v); };
   // Fisher definition rows: f_q - sum_k dF_k,q / s_q (dense border).
   const int rf = fisherRow();
   const int fi = fisherIndex();
@@ -343,24 +382,39 @@ void PlannerNlp::jacobianEntries(const double* w, Sink& sink) const {
 }
 
 int PlannerNlp::hessian(const double* w, double sigma, const double* lambda, int* rows, int* cols,
-                        double* values) const {
+                        double* values, ForkJoin* fj) const {
   if (values != nullptr) {
+    // The blocks come first, the same number of entries per block: split like jacobian()'s stages
+    // (each stage's forward passes are then read and written by one thread only).
+    const int half = (p_.N + 1) / 2;
+    ValueSink tail{values + static_cast<std::ptrdiff_t>(half) * hess_per_block_};
+    auto second = [&]() { hessianBlocks(w, sigma, lambda, half, p_.N + 1, tail); };
+    const bool split = fj != nullptr && fj->threaded();
+    if (split) fj->fork(second);
     ValueSink sink{values};
-    hessianEntries(w, sigma, lambda, sink);
+    hessianBlocks(w, sigma, lambda, 0, half, sink);
+    if (split) {
+      fj->join();
+    } else {
+      second();
+    }
+    sink.count += tail.count;
+    hessianOther(w, sigma, lambda, sink);
     return sink.count;
   }
   StructureSink sink{rows, cols};
-  hessianEntries(nullptr, sigma, nullptr, sink);
+  hessianBlocks(nullptr, sigma, nullptr, 0, p_.N + 1, sink);
+  hessianOther(nullptr, sigma, nullptr, sink);
   return sink.count;
 }
 
 template <class Sink>
-void PlannerNlp::hessianEntries(const double* w, double sigma, const double* lambda, Sink& sink) const {
+void PlannerNlp::hessianBlocks(const double* w, double sigma, const double* lambda, int k0, int k1, Sink& sink) const {
   constexpr bool values = Sink::kValues;
   auto put = [&sink](int r, int c, double v) { sink.put(r, c, v); };
   constexpr int kStage = kBlock;  // x, S, u
   Eigen::Matrix<double, kStage, kStage> H;
-  for (int k = 0; k <= p_.N; ++k) {
+  for (int k = k0; k < k1; ++k) {
     const int b = blockIndex(k);
     if constexpr (values) {
       H.setZero();
@@ -448,6 +502,12 @@ void PlannerNlp::hessianEntries(const double* w, double sigma, const double* lam
     const BlockPattern& pat = blockPattern();
     for (int e = 0; e < pat.kept; ++e) put(b + pat.row[e], b + pat.col[e], values ? H(pat.row[e], pat.col[e]) : 0.0);
   }
+}
+
+template <class Sink>
+void PlannerNlp::hessianOther(const double* w, double sigma, const double* lambda, Sink& sink) const {
+  constexpr bool values = Sink::kValues;
+  auto put = [&sink](int r, int c, double v) { sink.put(r, c, v); };
   const int fi = fisherIndex();
   FisherHess Hf = FisherHess::Zero();
   if constexpr (values) {

@@ -417,32 +417,41 @@ bool StageKkt::factor(ForkJoin* fj) {
     if (!s.P.allFinite()) return false;
   }
   // The banded part for the border's columns: X = K_band^-1 [G^T; 0] (no stage-row part: ry empty),
-  // in two groups of columns (the first on the helper thread when there is one; the same two
-  // groups on one thread, so that the results do not depend on the threads).
+  // on one thread all 7 columns at once; with the helper thread in two groups, the first there.
   const size_t S = st_.size();
-  for (int g = 0; g < 2; ++g) {
-    const int c0 = g == 0 ? 0 : kBorderSplit, nc = g == 0 ? kBorderSplit : kNf - kBorderSplit;
+  const bool split = fj != nullptr && fj->threaded();
+  for (int g = 0; g < (split ? 2 : 1); ++g) {
+    const int c0 = g == 0 ? 0 : kBorderSplit, nc = !split ? kNf : g == 0 ? kBorderSplit : kNf - kBorderSplit;
     border_[g].rx.resize(S);
     for (size_t k = 0; k < S; ++k) border_[g].rx[k] = st_[k].G.middleRows(c0, nc).transpose();
   }
-  auto group0 = [this]() { bandSolve(border_[0].rx, {}, &border_[0].xx, &border_[0].xy, &border_[0].work); };
-  if (fj != nullptr) fj->fork(group0);
-  bandSolve(border_[1].rx, {}, &border_[1].xx, &border_[1].xy, &border_[1].work);
-  if (fj != nullptr) {
+  auto group = [this](int g) { bandSolve(border_[g].rx, {}, &border_[g].xx, &border_[g].xy, &border_[g].work); };
+  auto group0 = [&group]() { group(0); };
+  if (split) {
+    fj->fork(group0);
+    group(1);
     fj->join();
   } else {
-    group0();
+    group(0);
   }
   Eigen::MatrixXd M = Eigen::MatrixXd::Zero(kNf, kNf);
   for (size_t k = 0; k < S; ++k) {
     Stage& s = st_[k];
-    s.Xx.resize(s.nz + s.nv, kNf);
-    s.Xx.leftCols(kBorderSplit) = border_[0].xx[k];
-    s.Xx.rightCols(kNf - kBorderSplit) = border_[1].xx[k];
+    if (split) {
+      s.Xx.resize(s.nz + s.nv, kNf);
+      s.Xx.leftCols(kBorderSplit) = border_[0].xx[k];
+      s.Xx.rightCols(kNf - kBorderSplit) = border_[1].xx[k];
+    } else {
+      std::swap(s.Xx, border_[0].xx[k]);  // (both keep their storage for the next factorisation)
+    }
     if (static_cast<int>(k) < N_) {
-      s.Xy.resize(rows_per_stage_, kNf);
-      s.Xy.leftCols(kBorderSplit) = border_[0].xy[k];
-      s.Xy.rightCols(kNf - kBorderSplit) = border_[1].xy[k];
+      if (split) {
+        s.Xy.resize(rows_per_stage_, kNf);
+        s.Xy.leftCols(kBorderSplit) = border_[0].xy[k];
+        s.Xy.rightCols(kNf - kBorderSplit) = border_[1].xy[k];
+      } else {
+        std::swap(s.Xy, border_[0].xy[k]);
+      }
     }
     M.noalias() += s.G * s.Xx;
   }

@@ -158,15 +158,14 @@ struct StructuredSession::Impl {
   }
 
   // --- evaluations on the scaled NLP ---
-  Eigen::VectorXd w_, wh_;  // unscaled point (wh_: the Hessian's, which may run on the helper thread)
-  const Eigen::VectorXd& unscaled(const Eigen::VectorXd& x, Eigen::VectorXd* w) {
-    *w = x.cwiseQuotient(d);
+  Eigen::VectorXd w_;  // unscaled point
+  const Eigen::VectorXd& unscaled(const Eigen::VectorXd& x) {
+    w_ = x.cwiseQuotient(d);
     for (int i = 0; i < n; ++i) {
-      if (fixed[static_cast<size_t>(i)]) (*w)(i) = wl(i);
+      if (fixed[static_cast<size_t>(i)]) w_(i) = wl(i);
     }
-    return *w;
+    return w_;
   }
-  const Eigen::VectorXd& unscaled(const Eigen::VectorXd& x) { return unscaled(x, &w_); }
   double objective(const Eigen::VectorXd& x) { return nlp->objective(unscaled(x).data()); }
   void constraints(const Eigen::VectorXd& x, Eigen::VectorXd* c) {
     c->resize(m);
@@ -178,11 +177,11 @@ struct StructuredSession::Impl {
     nlp->objectiveGradient(unscaled(x).data(), gr->data());
     *gr = gr->cwiseQuotient(d);
   }
-  void jacobian(const Eigen::VectorXd& x) {
-    nlp->jacobian(unscaled(x).data(), nullptr, nullptr, jv.data());
+  void jacobian(const Eigen::VectorXd& x, ForkJoin* fj) {
+    nlp->jacobian(unscaled(x).data(), nullptr, nullptr, jv.data(), fj);
     for (size_t i = 0; i < jv.size(); ++i) jv[i] *= jscale[i];
   }
-  void hessian(const Eigen::VectorXd& x, const Eigen::VectorXd& y) {
+  void hessian(const Eigen::VectorXd& x, const Eigen::VectorXd& y, ForkJoin* fj) {
     Eigen::VectorXd lam = y.cwiseProduct(g);
     // A one-sided inequality row's multiplier has one sign at a KKT point (y = v_U - v_L): <= 0 on a
     // row bounded below, >= 0 on one bounded above. Away from it the Newton steps can give it the
@@ -199,7 +198,7 @@ struct StructuredSession::Impl {
       if (lo && !up) lam(r) = std::min(lam(r), 0.0);
       if (up && !lo) lam(r) = std::max(lam(r), 0.0);
     }
-    nlp->hessian(unscaled(x, &wh_).data(), 1.0, lam.data(), nullptr, nullptr, hv.data());
+    nlp->hessian(unscaled(x).data(), 1.0, lam.data(), nullptr, nullptr, hv.data(), fj);
     for (size_t i = 0; i < hv.size(); ++i) hv[i] *= hscale[i];
   }
   // J^T y (free variables only) and J dx.
@@ -459,7 +458,7 @@ SolveResult StructuredSession::solve(const PrimalDual& start, const SolveBudget&
   };
 
   te = Clock::now();
-  I.jacobian(it.x);
+  I.jacobian(it.x, fj);
   profile_.evaluate_s += since(te);
   if (!warm) {
     // Least-squares multipliers: min |grad f - zl + zu + J^T y|^2 (+ the slacks' part).
@@ -533,8 +532,8 @@ SolveResult StructuredSession::solve(const PrimalDual& start, const SolveBudget&
     if (!have_c) I.constraints(it.x, &c);
     f = I.objective(it.x);
     I.gradient(it.x, &grad);
-    if (iter > 0) I.jacobian(it.x);
-    I.hessian(it.x, it.y);
+    if (iter > 0) I.jacobian(it.x, fj);
+    I.hessian(it.x, it.y, fj);
     profile_.evaluate_s += since(te);
     have_c = true;
     if (!std::isfinite(f) || !c.allFinite() || !grad.allFinite()) {

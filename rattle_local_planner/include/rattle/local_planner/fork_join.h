@@ -1,11 +1,15 @@
 #pragma once
 /// \file
 /// One helper thread for fork-join parallelism inside a structured solve (settings' solver.threads
-/// = 2): the solver forks a job (the Hessian while it evaluates the rest of the NLP; half of the
-/// Fisher border's columns while it solves the other half), does its own share, then joins. The
-/// thread sleeps between jobs (a condition variable): no core is held while the planner is idle.
-/// A disabled ForkJoin (no thread) runs each job where join() is called, so code written for it
-/// also runs, in the same order of results, on one thread. Not thread-safe: one caller.
+/// = 2): the solver forks a job (half of the stages' Jacobian and Hessian entries, the stage
+/// Hessians' assembly, half of the Fisher border's columns), does its own share, then joins. The
+/// jobs of one solve follow each other within a fraction of a millisecond, and waking a sleeping
+/// thread costs about as much as a job on a virtual machine, so the helper polls for the next job
+/// for kSpinSeconds after each one and only then sleeps (a condition variable: no core is held
+/// while the planner is idle). A disabled ForkJoin (no thread) runs each job where join() is
+/// called, so code written for it also runs, with the same results, on one thread. Not
+/// thread-safe: one caller.
+#include <atomic>
 #include <condition_variable>
 #include <exception>
 #include <mutex>
@@ -16,6 +20,9 @@ namespace local_planner {
 
 class ForkJoin {
  public:
+  /// How long the helper polls for the next job before it sleeps.
+  static constexpr double kSpinSeconds = 2e-3;
+
   /// With a helper thread when `threaded`, else jobs run inline at join().
   explicit ForkJoin(bool threaded);
   ~ForkJoin();
@@ -41,14 +48,17 @@ class ForkJoin {
   std::exception_ptr runJob();  ///< the job, its exception (or null)
   void loop();
 
-  std::mutex mutex_;
-  std::condition_variable wake_, done_;
+  enum State : int { kIdle = 0, kPosted = 1, kDone = 2 };
+  std::atomic<int> state_{kIdle};
+  bool pending_{false};  ///< a job was forked and has not been joined (the caller's view)
   void (*fn_)(void*){nullptr};
   void* ctx_{nullptr};
-  bool pending_{false};  ///< a job was forked and has not been joined
-  bool running_{false};  ///< the helper holds the job
-  bool stop_{false};
   std::exception_ptr error_;
+  std::mutex mutex_;
+  std::condition_variable wake_, done_;
+  bool sleeping_{false};  ///< the helper waits on wake_ (under mutex_)
+  bool waiting_{false};   ///< the caller waits on done_ (under mutex_)
+  bool stop_{false};
   std::thread thread_;
 };
 

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "rattle/local_planner/dual.h"
+#include "rattle/local_planner/fork_join.h"
 #include "rattle/local_planner/information.h"
 #include "rattle/local_planner/settings.h"
 #include "rattle/local_planner/stage_model.h"
@@ -141,10 +142,12 @@ class PlannerNlp {
   double objective(const double* w) const;
   void objectiveGradient(const double* w, double* grad) const;
   void constraints(const double* w, double* c) const;
-  /// Structure when values == nullptr (rows/cols filled), else values only. Returns nnz.
-  int jacobian(const double* w, int* rows, int* cols, double* values) const;
-  /// Hessian of sigma f + lambda^T c, lower triangle. Returns nnz.
-  int hessian(const double* w, double sigma, const double* lambda, int* rows, int* cols, double* values) const;
+  /// Structure when values == nullptr (rows/cols filled), else values only. Returns nnz. With `fj`
+  /// (values only), half of the stages on its helper thread (the same values).
+  int jacobian(const double* w, int* rows, int* cols, double* values, ForkJoin* fj = nullptr) const;
+  /// Hessian of sigma f + lambda^T c, lower triangle. Returns nnz. `fj` as for jacobian().
+  int hessian(const double* w, double sigma, const double* lambda, int* rows, int* cols, double* values,
+              ForkJoin* fj = nullptr) const;
   void variableBounds(double* lo, double* hi) const;
   void constraintBounds(double* lo, double* hi) const;
   /// Ipopt variable scaling d (scaled variable = d w): the inverse of each variable's range
@@ -162,11 +165,21 @@ class PlannerNlp {
  private:
   FisherVec fisherIncrement(const double* w, int k) const;  ///< unscaled dF_k(u_k, S_{k+1})
   /// The bodies of jacobian() and hessian() for one kind of output (values or structure; w and
-  /// lambda are null for the structure), planner_nlp_derivatives.cpp.
+  /// lambda are null for the structure), planner_nlp_derivatives.cpp: the stage rows of stages
+  /// [k0, k1) (jac_per_stage_ entries each, first in the Jacobian's order) and the other rows; the
+  /// blocks [k0, k1) (hess_per_block_ entries each, first in the Hessian's order) and the rest.
   template <class Sink>
-  void jacobianEntries(const double* w, Sink& sink) const;
+  void jacobianStages(const double* w, int k0, int k1, Sink& sink) const;
   template <class Sink>
-  void hessianEntries(const double* w, double sigma, const double* lambda, Sink& sink) const;
+  void jacobianOther(const double* w, Sink& sink) const;
+  template <class Sink>
+  void hessianBlocks(const double* w, double sigma, const double* lambda, int k0, int k1, Sink& sink) const;
+  template <class Sink>
+  void hessianOther(const double* w, double sigma, const double* lambda, Sink& sink) const;
+  int stageJacobianEntries() const;  ///< entries per stage of jacobianStages (checked equal for all)
+  int blockHessianEntries() const;   ///< entries per block of hessianBlocks (checked equal for all)
+  int jac_per_stage_{0};
+  int hess_per_block_{0};
   /// The forward passes of stage k < N at w: forward_[k], computed again unless it holds them.
   const StageForward& stageForward(int k, const double* w) const;
   NlpProblem p_;
