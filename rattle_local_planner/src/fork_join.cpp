@@ -8,13 +8,15 @@ namespace local_planner {
 
 namespace {
 using Clock = std::chrono::steady_clock;
-/// Polls `done` for up to `seconds`; true when it held.
+/// Polls `done` for up to `seconds`; true when it held. Each poll yields the core, so that other
+/// threads ready to run (the other nodes, missions run side by side) are not kept waiting.
 template <class Pred>
 bool pollFor(double seconds, Pred done) {
   const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
   for (int i = 0;; ++i) {
     if (done()) return true;
-    if ((i & 63) == 63 && Clock::now() >= until) return done();
+    std::this_thread::yield();
+    if ((i & 15) == 15 && Clock::now() >= until) return done();
   }
 }
 }  // namespace
