@@ -320,6 +320,66 @@ TEST(PlanFisher, InertiaInformationFromRateAndAttitude) {
   EXPECT_LT(F(3, 3), planFisher(x, u, kTheta, dt, plain)(3, 3));
 }
 
+// motionFilterGains skips the warm-up samples that leave a settled axis's covariance unchanged: the
+// same gains, to the last bit, as a plain recursion over every sample (written out here), for tracks
+// shorter and longer than the axes take to settle.
+TEST(MeasurementModel, MotionFilterGainsSkipSettledAxes) {
+  using Mat2 = Eigen::Matrix2d;
+  const model::MeasurementModel mm = issModel();
+  for (const double tracked : {5.0, 60.0, 600.0}) {
+    const double step = 0.3;
+    const int steps = 40;
+    const auto fast = mm.motionFilterGains(kTheta, tracked, step, steps);
+    // The recursion, every sample stepped.
+    const double h = 1.0 / mm.rate_hz;
+    const double wv = mm.velocityWeight(), wa = mm.attitudeWeight(), ww = mm.omegaWeight();
+    const double qv = mm.force_psd.mean() / (kTheta(0) * kTheta(0)) * h;
+    Mat2 Hinfo = Mat2::Zero();
+    Hinfo(0, 0) = wa;
+    Hinfo(1, 1) = ww;
+    double pv = mm.velocity_sigma * mm.velocity_sigma;
+    Mat2 pa[3], Q[3], A;
+    A << 1.0, h, 0.0, 1.0;
+    for (int i = 0; i < 3; ++i) {
+      pa[i] = Eigen::Vector2d(mm.attitude_sigma * mm.attitude_sigma, mm.omega_sigma * mm.omega_sigma).asDiagonal();
+      Q[i] = Mat2::Zero();
+      Q[i](1, 1) = mm.torque_psd(i) / (kTheta(1 + i) * kTheta(1 + i)) * h;
+    }
+    auto sample = [&](model::MeasurementModel::Gains* acc) {
+      pv = 1.0 / (1.0 / (pv + qv) + wv);
+      if (acc) acc->velocity += pv * wv * mm.rate_hz;
+      for (int i = 0; i < 3; ++i) {
+        const Mat2 prior = A * pa[i] * A.transpose() + Q[i];
+        pa[i] = (prior.inverse() + Hinfo).inverse();
+        pa[i] = 0.5 * (pa[i] + pa[i].transpose());
+        if (acc) {
+          const Mat2 K = pa[i] * Eigen::Vector2d(wa, ww).asDiagonal() * mm.rate_hz;
+          for (int e = 0; e < 4; ++e) acc->attitude[4 * i + e] += K(e / 2, e % 2);
+        }
+      }
+    };
+    const long n_pre = std::lround(tracked * mm.rate_hz);
+    for (long j = 0; j < n_pre; ++j) sample(nullptr);
+    long j = 1;
+    for (int k = 0; k < steps; ++k) {
+      model::MeasurementModel::Gains g;
+      int n = 0;
+      while (static_cast<double>(j) * h <= (k + 1) * step + 1e-12) {
+        sample(&g);
+        ++n;
+        ++j;
+      }
+      g.velocity /= n;
+      for (double& a : g.attitude) a /= n;
+      ASSERT_EQ(fast[static_cast<size_t>(k)].velocity, g.velocity) << "tracked " << tracked << " s, step " << k;
+      for (int e = 0; e < 12; ++e) {
+        ASSERT_EQ(fast[static_cast<size_t>(k)].attitude[static_cast<size_t>(e)], g.attitude[static_cast<size_t>(e)])
+            << "tracked " << tracked << " s, step " << k << ", entry " << e;
+      }
+    }
+  }
+}
+
 TEST(MeasurementModel, MissingOrBadValuesNameTheField) {
   model::MeasurementModel none;
   none.origin = "estimator.yaml";
