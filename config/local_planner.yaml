@@ -39,9 +39,8 @@ solver:
                               # stages and the Fisher border | ipopt: Ipopt with MUMPS (the reference); README
   barrier: monotone            # structured only: monotone (Fiacco-McCormick) | adaptive (Mehrotra's probing,
                               # monotone as the fallback); measured in the README
-  threads: 2                  # structured only: 1 | 2 (a helper thread takes half of the stages' derivatives,
-                              # the Hessian's assembly and half of the Fisher border; one thread under a
-                              # timing profile); measured in the README
+  threads: 1                  # structured only: 1 | 2 (a helper thread evaluates half of the stages'
+                              # derivatives; one thread under a timing profile); measured in the README
   max_iterations: 400
   tolerance: 1.0e-6           # overall NLP error (Ipopt's tol; the structured solver uses the same test)
   constraint_tolerance: 1.0e-6

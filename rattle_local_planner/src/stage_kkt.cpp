@@ -250,36 +250,9 @@ StageKkt::StageKkt(const PlannerNlp& nlp, const std::vector<char>& fixed, const 
 }
 
 void StageKkt::assemble(const double* hvalues, const double* jvalues, const Eigen::VectorXd& diag_x,
-                        const Eigen::VectorXd& diag_s, ForkJoin* fj) {
-  // Two independent parts (the helper thread takes the Hessian's when there is one): the stage
-  // Hessians with the diagonal and the inequality rows' J^T W J, and the equality rows' matrices.
-  auto hessianPart = [&]() {
-    for (Stage& s : st_) s.H.setZero();
-    Hff_.setZero();
-    if (hvalues != nullptr) {
-      for (size_t i = 0; i < hdst_.size(); ++i) {
-        const Dst& d = hdst_[i];
-        if (d.where == kFixed) continue;
-        double* data = (d.where == kBorderStage ? Hff_ : st_[static_cast<size_t>(d.where)].H).data();
-        data[d.flat] += hvalues[i];
-        if (d.mirror >= 0) data[d.mirror] += hvalues[i];
-      }
-    }
-    for (Stage& s : st_) {
-      for (size_t l = 0; l < s.var.size(); ++l) s.H(static_cast<int>(l), static_cast<int>(l)) += diag_x(s.var[l]);
-    }
-    for (int q = 0; q < kNf; ++q) Hff_(q, q) += diag_x(fisher_var_ + q);
-    for (const IneqRow& row : ineq_) {
-      const double w = diag_s(row.row);
-      Eigen::MatrixXd& H = st_[static_cast<size_t>(row.stage)].H;
-      for (size_t a = 0; a < row.local.size(); ++a) {
-        const double ja = w * jvalues[row.nz[a]];
-        for (size_t b = 0; b < row.local.size(); ++b) H(row.local[a], row.local[b]) += ja * jvalues[row.nz[b]];
-      }
-    }
-  };
-  if (fj != nullptr) fj->fork(hessianPart);
+                        const Eigen::VectorXd& diag_s) {
   for (Stage& s : st_) {
+    s.H.setZero();
     s.G.setZero();
     s.A.setZero();
     s.B.setZero();
@@ -287,7 +260,17 @@ void StageKkt::assemble(const double* hvalues, const double* jvalues, const Eige
     std::fill(s.Ev.begin(), s.Ev.end(), 0.0);
     s.e_applied = false;
   }
+  Hff_.setZero();
   Gf_.setZero();
+  if (hvalues != nullptr) {
+    for (size_t i = 0; i < hdst_.size(); ++i) {
+      const Dst& d = hdst_[i];
+      if (d.where == kFixed) continue;
+      double* data = (d.where == kBorderStage ? Hff_ : st_[static_cast<size_t>(d.where)].H).data();
+      data[d.flat] += hvalues[i];
+      if (d.mirror >= 0) data[d.mirror] += hvalues[i];
+    }
+  }
   for (size_t i = 0; i < jdst_.size(); ++i) {
     const Dst& d = jdst_[i];
     if (d.where == kFixed || d.where == kIneq) continue;
@@ -304,10 +287,17 @@ void StageKkt::assemble(const double* hvalues, const double* jvalues, const Eige
       default: s.G.data()[d.flat] += jvalues[i]; break;
     }
   }
-  if (fj != nullptr) {
-    fj->join();
-  } else {
-    hessianPart();
+  for (Stage& s : st_) {
+    for (size_t l = 0; l < s.var.size(); ++l) s.H(static_cast<int>(l), static_cast<int>(l)) += diag_x(s.var[l]);
+  }
+  for (int q = 0; q < kNf; ++q) Hff_(q, q) += diag_x(fisher_var_ + q);
+  for (const IneqRow& row : ineq_) {
+    const double w = diag_s(row.row);
+    Eigen::MatrixXd& H = st_[static_cast<size_t>(row.stage)].H;
+    for (size_t a = 0; a < row.local.size(); ++a) {
+      const double ja = w * jvalues[row.nz[a]];
+      for (size_t b = 0; b < row.local.size(); ++b) H(row.local[a], row.local[b]) += ja * jvalues[row.nz[b]];
+    }
   }
 }
 
@@ -328,7 +318,7 @@ bool StageKkt::definiteOn(const std::vector<char>& mask) const {
   return true;
 }
 
-bool StageKkt::factor(ForkJoin* fj) {
+bool StageKkt::factor() {
   for (int k = N_; k >= 0; --k) {
     Stage& s = st_[static_cast<size_t>(k)];
     const int nz = s.nz, nd = s.nd, nl = s.nl, nc = nz + nd;
@@ -416,44 +406,17 @@ bool StageKkt::factor(ForkJoin* fj) {
     }
     if (!s.P.allFinite()) return false;
   }
-  // The banded part for the border's columns: X = K_band^-1 [G^T; 0] (no stage-row part: ry empty),
-  // on one thread all 7 columns at once; with the helper thread in two groups, the first there.
-  const size_t S = st_.size();
-  const bool split = fj != nullptr && fj->threaded();
-  for (int g = 0; g < (split ? 2 : 1); ++g) {
-    const int c0 = g == 0 ? 0 : kBorderSplit, nc = !split ? kNf : g == 0 ? kBorderSplit : kNf - kBorderSplit;
-    border_[g].rx.resize(S);
-    for (size_t k = 0; k < S; ++k) border_[g].rx[k] = st_[k].G.middleRows(c0, nc).transpose();
-  }
-  auto group = [this](int g) { bandSolve(border_[g].rx, {}, &border_[g].xx, &border_[g].xy, &border_[g].work); };
-  auto group0 = [&group]() { group(0); };
-  if (split) {
-    fj->fork(group0);
-    group(1);
-    fj->join();
-  } else {
-    group(0);
-  }
+  // The banded part for the border's columns: X = K_band^-1 [G^T; 0] (no stage-row part: ry empty).
+  // (Swapped with the stages' Xx, Xy: both keep their storage for the next factorisation.)
+  std::vector<Eigen::MatrixXd>& rx = work_gt_;
+  rx.resize(st_.size());
+  for (size_t k = 0; k < st_.size(); ++k) rx[k] = st_[k].G.transpose();
+  bandSolve(rx, {}, &work_xx_, &work_xy_, &border_work_);
   Eigen::MatrixXd M = Eigen::MatrixXd::Zero(kNf, kNf);
-  for (size_t k = 0; k < S; ++k) {
-    Stage& s = st_[k];
-    if (split) {
-      s.Xx.resize(s.nz + s.nv, kNf);
-      s.Xx.leftCols(kBorderSplit) = border_[0].xx[k];
-      s.Xx.rightCols(kNf - kBorderSplit) = border_[1].xx[k];
-    } else {
-      std::swap(s.Xx, border_[0].xx[k]);  // (both keep their storage for the next factorisation)
-    }
-    if (static_cast<int>(k) < N_) {
-      if (split) {
-        s.Xy.resize(rows_per_stage_, kNf);
-        s.Xy.leftCols(kBorderSplit) = border_[0].xy[k];
-        s.Xy.rightCols(kNf - kBorderSplit) = border_[1].xy[k];
-      } else {
-        std::swap(s.Xy, border_[0].xy[k]);
-      }
-    }
-    M.noalias() += s.G * s.Xx;
+  for (size_t k = 0; k < st_.size(); ++k) {
+    std::swap(st_[k].Xx, work_xx_[k]);
+    if (static_cast<int>(k) < N_) std::swap(st_[k].Xy, work_xy_[k]);
+    M.noalias() += st_[k].G * st_[k].Xx;
   }
   // Border Schur complement S = [A, Gf^T; Gf, -M], A = Hff (with its diagonal): inertia (7, 7) when A
   // is positive definite and T = M + Gf A^-1 Gf^T is (Haynsworth: inertia(S) = inertia(A) +

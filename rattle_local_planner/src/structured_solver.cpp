@@ -469,7 +469,7 @@ SolveResult StructuredSession::solve(const PrimalDual& start, const SolveBudget&
     I.kkt->assemble(nullptr, I.jv.data(), diagx, diags);
     profile_.assemble_s += since(ta);
     ta = Clock::now();
-    const bool ok = I.kkt->factor(fj);
+    const bool ok = I.kkt->factor();
     profile_.factor_s += since(ta);
     ++profile_.factorizations;
     if (ok) {
@@ -713,7 +713,7 @@ SolveResult StructuredSession::solve(const PrimalDual& start, const SolveBudget&
           if (I.undamped[static_cast<size_t>(i)]) diagx(i) += prox;
         }
         for (int r = 0; r < m; ++r) diags(r) = isIneq(r) ? sigs(r) : 0.0;
-        I.kkt->assemble(I.hv.data(), I.jv.data(), diagx, diags, fj);
+        I.kkt->assemble(I.hv.data(), I.jv.data(), diagx, diags);
       };
       assembleWith();
       if (trial == 0 && I.has_undamped) {
@@ -724,7 +724,7 @@ SolveResult StructuredSession::solve(const PrimalDual& start, const SolveBudget&
       }
       profile_.assemble_s += since(ta);
       ta = Clock::now();
-      const bool ok = I.kkt->factor(fj);
+      const bool ok = I.kkt->factor();
       profile_.factor_s += since(ta);
       ++profile_.factorizations;
       if (ok) {

@@ -1,12 +1,11 @@
 #pragma once
 /// \file
 /// One helper thread for fork-join parallelism inside a structured solve (settings' solver.threads
-/// = 2): the solver forks a job (half of the stages' Jacobian and Hessian entries, the stage
-/// Hessians' assembly, half of the Fisher border's columns), does its own share, then joins. The
-/// jobs of one solve follow each other within a fraction of a millisecond, and waking a sleeping
-/// thread costs about as much as a job on a virtual machine, so the helper polls for the next job
-/// for kSpinSeconds after each one and only then sleeps (a condition variable: no core is held
-/// while the planner is idle). A disabled ForkJoin (no thread) runs each job where join() is
+/// = 2): the solver forks a job (half of the stages' Jacobian or Hessian entries), does its own
+/// share, then joins. The jobs of one solve follow each other within a fraction of a millisecond,
+/// and waking a sleeping thread cost about as much as a job on this (virtual) machine, so the
+/// helper polls for the next job for kSpinSeconds after each one and only then sleeps (a condition
+/// variable: no core is held while the planner is idle). A disabled ForkJoin (no thread) runs each job where join() is
 /// called, so code written for it also runs, with the same results, on one thread. Not
 /// thread-safe: one caller.
 #include <atomic>

@@ -104,10 +104,9 @@ struct LocalPlannerSettings {
   /// The clock wall_time_budget_s is counted on: the wall (config) or, under a timing profile, the
   /// solving thread's CPU time (set by the node from its LoopTimer, not a config field).
   BudgetClock budget_clock{BudgetClock::kWall};
-  /// Structured solver: 1, or 2 (a helper thread, fork_join.h, takes half of the stages' Jacobian
-  /// and Hessian entries, the stage Hessians' assembly and half of the Fisher border's columns; the
-  /// same iterates). Under a timing profile (budget_clock kThreadCpu) one thread: the profile
-  /// emulates the computer from one thread's CPU time.
+  /// Structured solver: 1, or 2 (a helper thread, fork_join.h, evaluates half of the stages'
+  /// Jacobian and Hessian entries; the same iterates). Under a timing profile (budget_clock
+  /// kThreadCpu) one thread: the profile emulates the computer from one thread's CPU time.
   int solver_threads{1};
   bool exact_hessian{true};           ///< false: Ipopt limited-memory quasi-Newton (comparison only)
   bool warm_start{true};              ///< shift the previous solution and multipliers

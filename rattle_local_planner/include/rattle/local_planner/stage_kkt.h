@@ -33,7 +33,6 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
 
-#include "rattle/local_planner/fork_join.h"
 #include "rattle/local_planner/planner_nlp.h"
 
 namespace rattle {
@@ -51,15 +50,13 @@ class StageKkt {
   /// Loads the matrix: Hessian values (PlannerNlp's order; nullptr: a zero Hessian), Jacobian values,
   /// the primal diagonal `diag_x` (size n; delta included by the caller; ignored on fixed variables)
   /// and the inequality rows' weights `diag_s` (size m, used on inequality rows only).
-  /// With `fj`, the Hessian's part on its helper thread (same results).
   void assemble(const double* hvalues, const double* jvalues, const Eigen::VectorXd& diag_x,
-                const Eigen::VectorXd& diag_s, ForkJoin* fj = nullptr);
+                const Eigen::VectorXd& diag_s);
   /// True when, in every stage, the assembled matrix restricted to the variables with mask[i] != 0
   /// is positive definite (or empty).
   bool definiteOn(const std::vector<char>& mask) const;
-  /// Factorises; true when the inertia is right (false also when a stage's E_k is singular). With
-  /// `fj`, half of the Fisher border's columns are solved on its helper thread (same results).
-  bool factor(ForkJoin* fj = nullptr);
+  /// Factorises; true when the inertia is right (false also when a stage's E_k is singular).
+  bool factor();
   /// Solves for (rx (n), ry (m)): dx (n; 0 at fixed variables) and dy (m; equality rows only,
   /// 0 elsewhere). Only after a successful factor().
   void solve(const Eigen::VectorXd& rx, const Eigen::VectorXd& ry, Eigen::VectorXd* dx, Eigen::VectorXd* dy) const;
@@ -141,15 +138,9 @@ class StageKkt {
   Eigen::LLT<Eigen::MatrixXd> Tllt_;  ///< T = M + Gf A^-1 Gf^T
   const double* jvalues_{nullptr};
   mutable std::vector<Eigen::MatrixXd> rx1_, ry1_, dx1_, dy1_;
+  BandWork border_work_;             ///< factor()'s band solve
   mutable BandWork solve_work_;      ///< solve()'s
-  /// factor(): the border's columns in two groups (0: the first kBorderSplit, 1: the rest), each
-  /// with its right-hand sides, solutions and band-solve work matrices.
-  static constexpr int kBorderSplit = 4;
-  struct BorderGroup {
-    std::vector<Eigen::MatrixXd> rx, xx, xy;
-    BandWork work;
-  };
-  BorderGroup border_[2];
+  std::vector<Eigen::MatrixXd> work_gt_, work_xx_, work_xy_;  ///< factor(): the border's columns
 };
 
 }  // namespace local_planner
