@@ -245,13 +245,12 @@ int PlannerNlp::jacobian(const double* w, int* rows, int* cols, double* values, 
     const int half = p_.N / 2;
     ValueSink tail{values + static_cast<std::ptrdiff_t>(half) * jac_per_stage_};
     auto second = [&]() { jacobianStages(w, half, p_.N, tail); };
-    const bool split = fj != nullptr && fj->threaded();
-    if (split) fj->fork(second);
     ValueSink sink{values};
-    jacobianStages(w, 0, half, sink);
-    if (split) {
-      fj->join();
+    auto first = [&]() { jacobianStages(w, 0, half, sink); };
+    if (fj != nullptr && fj->threaded()) {
+      fj->both(second, first);
     } else {
+      first();
       second();
     }
     sink.count += tail.count;
@@ -389,13 +388,12 @@ int PlannerNlp::hessian(const double* w, double sigma, const double* lambda, int
     const int half = (p_.N + 1) / 2;
     ValueSink tail{values + static_cast<std::ptrdiff_t>(half) * hess_per_block_};
     auto second = [&]() { hessianBlocks(w, sigma, lambda, half, p_.N + 1, tail); };
-    const bool split = fj != nullptr && fj->threaded();
-    if (split) fj->fork(second);
     ValueSink sink{values};
-    hessianBlocks(w, sigma, lambda, 0, half, sink);
-    if (split) {
-      fj->join();
+    auto first = [&]() { hessianBlocks(w, sigma, lambda, 0, half, sink); };
+    if (fj != nullptr && fj->threaded()) {
+      fj->both(second, first);
     } else {
+      first();
       second();
     }
     sink.count += tail.count;

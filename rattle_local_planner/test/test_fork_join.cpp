@@ -75,3 +75,24 @@ TEST(ForkJoin, JoinRethrowsAndASecondForkIsRefused) {
     EXPECT_EQ(x, 7);
   }
 }
+
+TEST(ForkJoin, BothFinishesTheHelpersJobWhenTheCallersShareThrows) {
+  for (const bool threaded : {true, false}) {
+    ForkJoin fj(threaded);
+    std::atomic<bool> finished{false};
+    auto job = [&]() {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      finished = true;
+    };
+    EXPECT_THROW(fj.both(job, []() { throw std::runtime_error("own share failed"); }), std::runtime_error);
+    if (threaded) {
+      EXPECT_TRUE(finished.load()) << "both() returned before the helper's job ended";
+    }
+    // Usable afterwards.
+    int a = 0, b = 0;
+    auto set_a = [&]() { a = 1; };
+    fj.both(set_a, [&]() { b = 2; });
+    EXPECT_EQ(a, 1);
+    EXPECT_EQ(b, 2);
+  }
+}

@@ -37,6 +37,22 @@ class ForkJoin {
   /// Waits for the forked job (or runs it here when not threaded). Exceptions thrown by the job
   /// are rethrown here.
   void join();
+  /// `job` on the helper and `own` here, both finished on return (also when `own` throws: the
+  /// helper's job may refer to the caller's locals).
+  template <class F, class G>
+  void both(F& job, G&& own) {
+    fork(job);
+    try {
+      own();
+    } catch (...) {
+      try {
+        join();
+      } catch (...) {
+      }
+      throw;
+    }
+    join();
+  }
 
  private:
   template <class F>
