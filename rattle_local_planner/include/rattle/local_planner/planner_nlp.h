@@ -191,8 +191,9 @@ class PlannerNlp {
   double inv_mass_{1.0};
   double inertia_[3]{1.0, 1.0, 1.0};
   mutable std::vector<double> scratch_c_;
-  /// Per stage k < N (sized and invalidated by setProblem()): not safe for concurrent evaluations
-  /// of one PlannerNlp, like scratch_c_.
+  /// Per stage k < N (sized and invalidated by setProblem()). One PlannerNlp is not safe for
+  /// concurrent calls (like scratch_c_); inside one jacobian() or hessian() with a ForkJoin the two
+  /// threads take disjoint stages, so each entry has one thread.
   mutable std::vector<StageForward> forward_;
   std::vector<double> scratch_gl_, scratch_gu_, scratch_xl_, scratch_xu_;
 };
