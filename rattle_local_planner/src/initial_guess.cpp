@@ -252,6 +252,7 @@ PrimalDual initialGuess(const PlannerNlp& nlp, const WarmStart* warm, int shift,
   const int N = p.N;
   for (int k = 1; k <= N; ++k) {
     const Vec3 pk = start.w.segment<3>(nlp.blockIndex(k) + model::kPos);
+    const Vec3 vk = start.w.segment<3>(nlp.blockIndex(k) + model::kVel);
     const double rho = p.clearance_per_node.empty() ? p.clearance : p.clearance_per_node[static_cast<size_t>(k)];
     for (int j = 0; j < nlp.numObstacles(); ++j) {
       Vec3 n = outwardNormal(obstacles[static_cast<size_t>(j)], pk);
@@ -260,7 +261,7 @@ PrimalDual initialGuess(const PlannerNlp& nlp, const WarmStart* warm, int shift,
         // tolerance on either side of it.
         Vec3 ns = warm->point.w.segment<3>(nlp.normalIndex(std::min(k + shift, N), j));
         ns /= std::max(1.0, ns.norm());
-        if (nlp.separation(j, ns, pk) >= rho) n = ns;
+        if (nlp.separationRow(k, j, ns, pk, vk) >= rho) n = ns;
       }
       start.w.segment<3>(nlp.normalIndex(k, j)) = n;
     }

@@ -33,7 +33,8 @@ PlannerNlp::PlannerNlp(const NlpProblem& p) : p_(p) {
 }
 
 bool PlannerNlp::sameLayout(const NlpProblem& p) const {
-  return p.N == p_.N && static_cast<int>(p.obstacles.size()) == nobs_ && p.force_constraint == p_.force_constraint;
+  return p.N == p_.N && static_cast<int>(p.obstacles.size()) == nobs_ && p.force_constraint == p_.force_constraint &&
+         (p.terminal_brake_accel > 0.0) == (p_.terminal_brake_accel > 0.0);
 }
 
 void PlannerNlp::setProblem(const NlpProblem& p) {
@@ -43,6 +44,9 @@ void PlannerNlp::setProblem(const NlpProblem& p) {
       (!p.position_min_per_node.empty() && p.position_min_per_node.size() != nodes) ||
       (!p.position_max_per_node.empty() && p.position_max_per_node.size() != nodes)) {
     throw std::invalid_argument("PlannerNlp: per-node clearance and bounds need N + 1 entries (or none)");
+  }
+  if (p.terminal_brake_accel > 0.0 && p.terminal_brake_normal.size() != p.obstacles.size()) {
+    throw std::invalid_argument("PlannerNlp: terminal braking needs one braking normal per obstacle");
   }
   p_ = p;
   forward_.assign(static_cast<size_t>(p_.N), StageForward{});  // the stage maps' data change
@@ -136,10 +140,11 @@ void PlannerNlp::constraints(const double* w, double* c) const {
   for (int q = 0; q < kNf; ++q) c[fisherRow() + q] = w[fisherIndex() + q] - total(q) / p_.fisher_scale(q);
   for (int k = 1; k <= p_.N; ++k) {
     const Vec3 r = Eigen::Map<const Vec3>(w + blockIndex(k) + kPos);
+    const Vec3 v = Eigen::Map<const Vec3>(w + blockIndex(k) + model::kVel);
     for (int j = 0; j < nobs_; ++j) {
       const Vec3 n = Eigen::Map<const Vec3>(w + normalIndex(k, j));
       const int row = obstacleRow(k, j);
-      c[row] = separation(j, n, r);
+      c[row] = separationRow(k, j, n, r, v);
       c[row + 1] = n.squaredNorm();
     }
   }

@@ -359,7 +359,16 @@ void PlannerNlp::jacobianOther(const double* w, Sink& sink) const {
         Qn = ob.shape * n;
         s = std::sqrt(n.dot(Qn) + p_.support_epsilon * p_.support_epsilon);
       }
+      // Terminal braking: - psi(u^T v) / (2 a_b) (u the obstacle's braking normal) adds -psi' u on v.
+      const bool brake = brakingNode(k);
+      Vec3 dv = Vec3::Zero();
+      if constexpr (values) {
+        if (brake) dv = -brakingDepth(j, Eigen::Map<const Vec3>(w + pb + model::kVel)).d1 * p_.terminal_brake_normal[static_cast<size_t>(j)];
+      }
       for (int i = 0; i < 3; ++i) put(row, pb + kPos + i, n(i));
+      if (brake) {
+        for (int i = 0; i < 3; ++i) put(row, pb + model::kVel + i, dv(i));
+      }
       for (int i = 0; i < 3; ++i) put(row, ni + i, d(i) - Qn(i) / s);
       for (int i = 0; i < 3; ++i) put(row + 1, ni + i, 2.0 * n(i));
     }
@@ -531,10 +540,23 @@ void PlannerNlp::hessianOther(const double* w, double sigma, const double* lambd
         const double s = std::sqrt(n.dot(Qn) + p_.support_epsilon * p_.support_epsilon);
         Hn = -l1 * (ob.shape / s - Qn * Qn.transpose() / (s * s * s)) + 2.0 * l2 * Mat3::Identity();
       }
+      // Terminal braking, -psi(u^T v) / (2 a_b): on (v, v) -l1 psi'' u u^T / (2 a_b).
+      const bool brake = brakingNode(k);
+      Mat3 Hvv = Mat3::Zero();
+      if constexpr (values) {
+        if (brake) {
+          const Vec3& u = p_.terminal_brake_normal[static_cast<size_t>(j)];
+          Hvv = -l1 * brakingDepth(j, Eigen::Map<const Vec3>(w + pb + model::kVel)).d2 * u * u.transpose();
+        }
+      }
       for (int a = 0; a < 3; ++a)
         for (int c = 0; c < 3; ++c) put(ni + a, pb + c, a == c ? l1 : 0.0);
       for (int a = 0; a < 3; ++a)
         for (int c = 0; c <= a; ++c) put(ni + a, ni + c, Hn(a, c));
+      if (brake) {
+        for (int a = 0; a < 3; ++a)
+          for (int c = 0; c <= a; ++c) put(pb + model::kVel + a, pb + model::kVel + c, Hvv(a, c));
+      }
     }
   }
 }

@@ -90,6 +90,7 @@ LocalPlannerSettings LocalPlannerSettings::fromConfig(const ConfigNode& root, co
   const ConfigNode o = root["obstacles"];
   s.inter_sample_margin = o.getBool("inter_sample_margin");
   s.obstacle_margin_m = o.getNonNegative("margin");
+  s.terminal_braking = o.getBool("terminal_braking");
   s.support_epsilon_m = o.getPositive("support_epsilon");
   if (s.support_epsilon_m > 0.05) o.fail("support_epsilon", "a positive number <= 0.05 m");
 

@@ -101,6 +101,18 @@ void applyStartAwareMargins(const LocalPlannerSettings& settings, const PlanRequ
   escape.escape_accel_mps2 = kEscapeAuthority * a_ball;
   escape.escape_speed_mps = kEscapeAuthority * settings.velocity_max_world.minCoeff();
   p->clearance_per_node = startAwareClearance(p->x0, req.world, p->clearance, N, dt, escape, p->support_epsilon);
+  // Recursive feasibility: the plan ends where braking at this same deceleration stops an approach
+  // outside the clearance, so that the next plan, which starts there, needs no relaxation. The
+  // approach is measured along each obstacle's outward normal at the reference's last position,
+  // where the terminal cost pulls the plan's end (the next plan's start-aware model uses the normal
+  // at its own start; the two agree on the faces and differ round an obstacle's rim).
+  p->terminal_brake_accel = settings.terminal_braking ? escape.brake_accel_mps2 : 0.0;
+  p->terminal_brake_normal.clear();
+  if (p->terminal_brake_accel > 0.0) {
+    const Vec3 r_end = p->reference.back().segment<3>(model::kPos);
+    for (const auto& e : req.world.obstacles) p->terminal_brake_normal.push_back(outwardNormal(e, r_end));
+  }
+  out->terminal_brake_accel_mps2 = p->terminal_brake_accel;
   for (int k = 1; k <= N; ++k) {
     if (p->clearance_per_node[static_cast<size_t>(k)] < p->clearance) ++out->relaxed_nodes;
   }

@@ -58,6 +58,7 @@ constexpr double kMonotoneInit = 0.8;  // adaptive_mu_monotone_init_factor
 constexpr double kSigmaMax = 100.0;    // sigma_max
 constexpr double kMuMaxFactor = 1e3;   // mu_max_fact
 constexpr double kMuMax = 1e5;         // mu_max
+constexpr double kMuMin = 1e-11;       // mu_min
 // Proximal weight on the separating directions n_kj in the Newton matrix (not in the NLP, so the
 // optimum is unchanged): for an obstacle far away n is free inside a region and has no curvature
 // but its barrier terms', and the warm guess puts it on its bounds (unit outward normals), so
@@ -283,7 +284,9 @@ SolveResult StructuredSession::solve(const PrimalDual& start, const SolveBudget&
   ForkJoin* fj = I.fork_join.threaded() && budget.clock() == BudgetClock::kWall ? &I.fork_join : nullptr;
   const double tol = set.tolerance;
   const double feas_tol = std::max(10.0 * set.constraint_tolerance, 1e-6);
-  const double mu_min = tol / 10.0;
+  // Ipopt's mu_min (1e-11) under the tolerance's tol / 10: an unreachable tolerance otherwise drove
+  // mu to 1e-20, where the slacks' 1 / s overflowed (dual infeasibility inf: no Newton system).
+  const double mu_min = std::max(kMuMin, tol / 10.0);
   const int verbose = set.print_level;
   if (start.w.size() != n || (start.has_multipliers && (start.lambda.size() != m || start.zl.size() != n))) {
     res.message = "structured solver: start point of the wrong size";

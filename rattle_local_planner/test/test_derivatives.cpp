@@ -86,6 +86,8 @@ NlpProblem smallProblem(Rng& rng, const Theta& gamma, FisherVariant variant) {
   o2.center_world = Vec3(-0.3, 0.4, 0.2);
   o2.shape = R * Vec3(0.04, 0.09, 0.16).asDiagonal() * R.transpose();
   p.obstacles = {o1, o2};
+  p.terminal_brake_accel = 0.01;  // node N's rows carry the braking term (random v: both signs of u^T v)
+  p.terminal_brake_normal = {Vec3(0.0, 1.0, 0.0), Vec3(1.0, -2.0, 2.0) / 3.0};
   return p;
 }
 

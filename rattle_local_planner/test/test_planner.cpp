@@ -205,7 +205,7 @@ TEST_F(IssPlannerTest, CancelFromAnotherThreadStopsTheSolve) {
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   planner.cancel();
   solver.join();
-  EXPECT_EQ(p.status, PlanStatus::kCancelled) << toString(p.status);
+  EXPECT_EQ(p.status, PlanStatus::kCancelled) << toString(p.status) << ": " << p.message;
   EXPECT_TRUE(p.x.empty());
   EXPECT_LT(p.solve_time_s, 0.5 * settings.wall_time_budget_s);
   EXPECT_LT(p.iterations, settings.max_iterations);
@@ -329,6 +329,74 @@ TEST_F(IssPlannerTest, PlansFromAStartInsideTheObstacleMarginOrHeadingIntoIt) {
                 c.clearance_m, c.speed_to_wall_mps, toString(p.status), p.relaxed_nodes, min_clearance,
                 p.required_clearance_m);
   }
+}
+
+namespace {
+/// Over the obstacles of `world`: the least of (distance beyond radius + margin) minus the depth that
+/// braking at a needs to stop the approach of state x (outward normal . velocity < 0). Negative:
+/// a plan starting at x cannot keep the margin.
+double brakingReserve(const model::World& world, double margin, const State& x, double a) {
+  const Vec3 r = x.segment<3>(model::kPos), v = x.segment<3>(model::kVel);
+  double worst = 1e9;
+  for (const auto& e : world.obstacles) {
+    const double rate = outwardNormal(e, r).dot(v);
+    const double depth = rate < 0.0 ? rate * rate / (2.0 * a) : 0.0;
+    worst = std::min(worst, model::signedDistance(e, r) - world.robot_radius - margin - depth);
+  }
+  return worst;
+}
+}  // namespace
+
+// Terminal braking: the robot and the reference move towards wall_1 from 0.11 m of clearance, the
+// reference reaching the margin (0.026 m) at the end of the 12 s horizon. With terminal braking the
+// plan's last node can still stop
+// its approach outside the margin at the deceleration the start-aware margins assume (the next plan
+// starts there); without it the same plan ends approaching faster than that (so the case needs it).
+TEST_F(IssPlannerTest, PlansEndWhereTheyCanStillBrakeOutsideTheClearance) {
+  const PlanRequest base = iss::issRequest(scenario, reference, 19.0);
+  const Vec3 r_ref = base.x0.segment<3>(model::kPos);
+  const Vec3 r0 = placeAtClearance(scenario.world, r_ref, r_ref + Vec3(0.0, 0.3, 0.0), 0.11);
+  ASSERT_NEAR(scenario.world.clearance(r0), 0.11, 1e-6);
+  const Vec3 v_ref(0.0, (0.11 - 0.026) / (settings.horizon_steps * settings.dt_s), 0.0);
+  ReferenceTrajectory into_wall;
+  for (int i = 0; i <= 60; ++i) {
+    const double t = base.t0_s + 0.25 * i;
+    State x = base.x0;
+    x.segment<3>(model::kPos) = r0 + (t - base.t0_s) * v_ref;
+    x.segment<3>(model::kVel) = v_ref;
+    x.segment<3>(model::kOmega).setZero();
+    ASSERT_TRUE(into_wall.add(t, x));
+  }
+  double a_brake = 0.0, reserve[2] = {0.0, 0.0};
+  for (bool braking : {true, false}) {
+    LocalPlannerSettings s = settings;
+    s.terminal_braking = braking;
+    LocalPlanner planner(s, iss::issMeasurementModel(scenario));
+    PlanRequest req = base;
+    req.x0.segment<3>(model::kPos) = r0;
+    req.x0.segment<3>(model::kVel) = v_ref;
+    req.x0.segment<3>(model::kOmega).setZero();
+    req.reference = &into_wall;
+    req.override_gamma = true;  // no information term: the plan follows the reference to the wall
+    req.gamma.setZero();
+    const LocalPlan p = planner.plan(req);
+    ASSERT_TRUE(hasPlan(p.status)) << "braking " << braking << ": " << toString(p.status) << " " << p.message;
+    EXPECT_LT(p.max_constraint_violation, 1e-5);
+    EXPECT_EQ(p.relaxed_nodes, 0);
+    if (braking) {
+      a_brake = p.terminal_brake_accel_mps2;
+      ASSERT_GT(a_brake, 0.0);
+    } else {
+      EXPECT_EQ(p.terminal_brake_accel_mps2, 0.0);
+    }
+    reserve[braking ? 0 : 1] = brakingReserve(req.world, p.required_clearance_m, p.x.back(), a_brake);
+    std::printf("terminal braking %s: end clearance %.4f m (margin %.4f m), speed towards the wall %.4f m/s, braking "
+                "reserve %+.4f m (a %.4f m/s^2)\n",
+                braking ? "on " : "off", scenario.world.clearance(p.x.back().segment<3>(model::kPos)),
+                p.required_clearance_m, p.x.back()(model::kVel + 1), reserve[braking ? 0 : 1], a_brake);
+  }
+  EXPECT_GE(reserve[0], -1e-4);
+  EXPECT_LT(reserve[1], -1e-3);
 }
 
 // The same for the world bounds: x0 just inside the bounds and leaving faster than it can brake

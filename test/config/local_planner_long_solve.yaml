@@ -22,6 +22,8 @@ limits:
 obstacles:
   inter_sample_margin: true   # add 0.5 dt (|v_max| + 0.5 dt |F_max| / m): clearance holds between nodes too
   margin: 0.0                 # m, extra clearance beyond the robot radius
+  terminal_braking: true      # the last node can still stop an approach outside the clearance (braking as
+                              # the start-aware margins assume), so the next plan starts outside it
   support_epsilon: 1.0e-3     # m, smoothing of the support function (conservative by at most this)
 information:
   variant: prior_aware        # prior_aware: Gamma' diag((P^-1 + F)^-1) | plain: Gamma' diag((F + reg)^-1)

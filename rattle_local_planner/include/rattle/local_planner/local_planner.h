@@ -120,6 +120,9 @@ struct LocalPlan {
   int relaxed_nodes{0};
   /// Nodes k >= 1 whose position bounds were widened for the same reason (see startAwareBounds).
   int relaxed_bound_nodes{0};
+  /// Deceleration (m/s^2) at which the last node can stop an approach outside the clearance
+  /// (terminal braking, NlpProblem::terminal_brake_accel); 0: off.
+  double terminal_brake_accel_mps2{0.0};
 };
 
 struct WarmStart;

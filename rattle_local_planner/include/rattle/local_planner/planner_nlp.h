@@ -60,6 +60,14 @@ struct NlpProblem {
   /// position_min / position_max at node k. Empty: the constant bounds.
   std::vector<Vec3> position_min_per_node, position_max_per_node;
   double support_epsilon{1e-3};
+  /// Terminal braking (m/s^2; 0: off). When > 0, node N's separation row of obstacle j also
+  /// subtracts the depth that braking at this deceleration needs to stop the approach along the
+  /// fixed unit normal terminal_brake_normal[j], brakeTerm(normal^T v_N).psi / (2 terminal_brake_accel):
+  /// the plan ends where it can still stop outside the clearance, so the next plan, which starts
+  /// there, needs no start-aware relaxation (recursive feasibility). The normals are data, not the
+  /// row's separating direction n: the row stays concave in (n, r, v), with no n-v coupling.
+  double terminal_brake_accel{0.0};
+  std::vector<Vec3> terminal_brake_normal;  ///< one unit vector per obstacle when braking is on
   Vec3 position_min{Vec3::Constant(-1e19)}, position_max{Vec3::Constant(1e19)};
   Vec3 velocity_max{Vec3::Constant(1e19)}, omega_max{Vec3::Constant(1e19)};
   Vec3 force_max{Vec3::Constant(0.15)}, torque_max{Vec3::Constant(0.015)};  ///< body boxes (variable bounds)
@@ -70,6 +78,25 @@ struct NlpProblem {
   /// re-solved structure keeps valid scaling).
   Vec3 velocity_scale{Vec3::Constant(0.1)}, omega_scale{Vec3::Constant(0.1745)};
 };
+
+/// Smoothing speed of brakeTerm (m/s): at most delta^2 / 4 of extra squared speed (conservative).
+constexpr double kBrakeSpeedSmoothing = 1e-3;
+
+/// The terminal braking term of the approach rate w = n^T v (m/s, negative when approaching) and
+/// its first two derivatives in w: psi = h(w)^2 with h(w) = (w - sqrt(w^2 + delta^2)) / 2, a
+/// smooth min(0, w) that is never above it, so psi >= min(0, w)^2 (the squared approach speed).
+struct BrakeTerm {
+  double psi{0.0}, d1{0.0}, d2{0.0};
+};
+inline BrakeTerm brakeTerm(double w, double delta = kBrakeSpeedSmoothing) {
+  const double s = std::sqrt(w * w + delta * delta);
+  const double h = 0.5 * (w - s), h1 = 0.5 * (1.0 - w / s), h2 = -0.5 * delta * delta / (s * s * s);
+  BrakeTerm b;
+  b.psi = h * h;
+  b.d1 = 2.0 * h * h1;
+  b.d2 = 2.0 * (h1 * h1 + h * h2);
+  return b;
+}
 
 /// A primal-dual point of the NLP: w (numVariables()), the bound multipliers z_L, z_U (same size) and
 /// the constraint multipliers lambda (numConstraints()); has_multipliers false: w alone.
@@ -129,6 +156,23 @@ class PlannerNlp {
   double separation(int j, const Vec3& n, const Vec3& r) const {
     const auto& ob = p_.obstacles[static_cast<size_t>(j)];
     return n.dot(r - ob.center_world) - std::sqrt(n.dot(ob.shape * n) + p_.support_epsilon * p_.support_epsilon);
+  }
+  /// True when node k's separation rows carry the terminal braking term (k = N, braking on).
+  bool brakingNode(int k) const { return k == p_.N && p_.terminal_brake_accel > 0.0; }
+  /// The terminal braking term of obstacle j at velocity v: brakeTerm(normal_j^T v) with its
+  /// derivatives scaled by 1 / (2 a_b), so psi is the depth subtracted from node N's separation.
+  BrakeTerm brakingDepth(int j, const Vec3& v) const {
+    BrakeTerm b = brakeTerm(p_.terminal_brake_normal[static_cast<size_t>(j)].dot(v));
+    const double scale = 1.0 / (2.0 * p_.terminal_brake_accel);
+    b.psi *= scale;
+    b.d1 *= scale;
+    b.d2 *= scale;
+    return b;
+  }
+  /// The value of obstacle row (k, j) at direction n, position r and velocity v of node k: the
+  /// separation, less the braking depth at the braking node.
+  double separationRow(int k, int j, const Vec3& n, const Vec3& r, const Vec3& v) const {
+    return brakingNode(k) ? separation(j, n, r) - brakingDepth(j, v).psi : separation(j, n, r);
   }
   /// Rows of the world force constraint per stage (3, 1 or 0) and the first row of stage k < N.
   static int forceRowsPerStage(WorldForceConstraint c) {

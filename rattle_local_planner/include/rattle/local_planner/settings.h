@@ -87,6 +87,9 @@ struct LocalPlannerSettings {
   // Obstacles
   bool inter_sample_margin{true};  ///< add the distance the robot can travel in dt/2 (see README)
   double obstacle_margin_m{0.0};   ///< extra clearance beyond the robot radius
+  /// The last node must be able to stop an approach to an obstacle outside the clearance, braking
+  /// as the start-aware margins assume (NlpProblem::terminal_brake_accel; README "Terminal braking").
+  bool terminal_braking{true};
   double support_epsilon_m{1e-3};  ///< smoothing of the support function (conservative by at most this)
 
   // Information
