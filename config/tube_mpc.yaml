@@ -23,6 +23,8 @@ disturbance:                   # W: one-step effect of m in [m_hat - k sigma, m_
   sigma_multiplier: 2.0        # k (the paper's 95th percentile)
   min_mass: 1.0                # kg, lower clamp of m_hat - k sigma
   force_floor: [5.0e-4, 5.0e-4, 5.0e-4]  # N per world axis, additive process-noise bound
+  actuator_error: true         # W also covers the scenario's actuator force error (its simulation profile's
+                               # actuator block) at k sigma per world axis: 4.9 mN for the flight profile
   position_floor: 0.0          # m, additive one-step bound (e.g. unmodelled effects)
   velocity_floor: 0.0          # m/s
   on_infeasible: reduce_coverage  # reduce_coverage: largest k' < k that leaves an input (reported) | reject

@@ -48,6 +48,7 @@ TubeMpcSettings TubeMpcSettings::fromConfig(const ConfigNode& root) {
   s.sigma_multiplier = d.getNonNegative("sigma_multiplier");
   s.min_mass_kg = d.getPositive("min_mass");
   s.force_floor_N = d.getPositiveVector("force_floor", 3);
+  s.actuator_error_in_w = d.getBool("actuator_error");
   s.position_floor_m = d.getNonNegative("position_floor");
   s.velocity_floor_mps = d.getNonNegative("velocity_floor");
   static const model::EnumNames<bool> on_infeasible{{"reduce_coverage", true}, {"reject", false}};
@@ -88,6 +89,14 @@ TubeMpcSettings TubeMpcSettings::fromConfig(const ConfigNode& root) {
 void TubeMpcSettings::applyScenario(const model::Scenario& scenario) {
   force_max_body_N = scenario.robot.planning_force_max;
   torque_max_body_Nm = scenario.robot.planning_torque_max;
+  // The actuator's force error (1 + s_i)(1 + n_i) - 1 ~ s_i + n_i per body axis, at k sigma of the
+  // largest axis: per world axis at that axis' limit (the error of a force along the axis; a body
+  // error rotated across axes can reach |F| rather than F_max per axis, sqrt(3) more at a corner).
+  const model::ActuatorUncertainty& a = scenario.actuator;
+  const double sigma =
+      std::sqrt(a.force_scale_sigma.cwiseAbs2().maxCoeff() + a.force_noise_fraction * a.force_noise_fraction);
+  actuator_force_bound_N = actuator_error_in_w ? model::Vec3(sigma_multiplier * sigma * worldForceLimitForRobot())
+                                               : model::Vec3::Zero();
   if (torque_norm_max_Nm < torque_max_body_Nm.norm()) {
     throw std::invalid_argument("tube MPC settings: attitude_control.torque_norm_max " + std::to_string(torque_norm_max_Nm) +
                                 " N m is below |planning_torque_max| = " + std::to_string(torque_max_body_Nm.norm()) +
@@ -102,7 +111,7 @@ std::string TubeMpcSettings::summary() const {
   os << "dt " << dt_s << " s, N " << horizon_steps << ", wrench " << wrench_rate_hz << " Hz, Q [" << q_position << ", "
      << q_velocity << "], R " << r_force << ", P [" << p_position << ", " << p_velocity << "], LQR [" << lqr_q_position
      << ", " << lqr_q_velocity << " | " << lqr_r_force << "], W at m +- " << sigma_multiplier << " sigma + floor "
-     << force_floor_N.transpose() << " N, epsilon " << mrpi_epsilon << ", attitude wn " << attitude_natural_frequency_radps
+     << force_floor_N.transpose() << " N + actuator " << actuator_force_bound_N.transpose() << " N, epsilon " << mrpi_epsilon << ", attitude wn " << attitude_natural_frequency_radps
      << " rad/s zeta " << attitude_damping_ratio << " cap " << torque_norm_max_Nm << " N m, force limit "
      << worldForceLimitNames().name(world_force_limit);
   return os.str();

@@ -94,7 +94,8 @@ TubeModel buildTubeModel(const TubeMpcSettings& s, const Vec3& force_max_world, 
                    std::to_string(t.lqr.residual);
         return TubeUpdateStatus::kLqrFailed;
       }
-      t.w_half = disturbanceHalfWidths(s, k, t.force_max_N, s.force_floor_N(a), mass_hat, sigma, &m.mass_low_kg);
+      t.w_half = disturbanceHalfWidths(s, k, t.force_max_N, s.force_floor_N(a) + s.actuator_force_bound_N(a), mass_hat,
+                                       sigma, &m.mass_low_kg);
       const Eigen::Matrix2d A_K = m.A + m.B * t.lqr.K;
       t.mrpi = computeMrpiBox<2>(A_K, t.w_half, s.mrpi_epsilon, t.lqr.K);
       if (!t.mrpi.ok()) {

@@ -9,6 +9,7 @@
 
 #include "rattle/model/config.h"
 #include "rattle/model/rigid_body.h"
+#include "rattle/model/scenario.h"
 #include "rattle/tube_mpc/tube_mpc.h"
 
 using namespace rattle::tube_mpc;
@@ -44,6 +45,34 @@ TEST(Settings, LoadsProjectConfig) {
   EXPECT_DOUBLE_EQ(s.torque_norm_max_Nm, 0.026);
   EXPECT_FALSE(s.summary().empty());
   EXPECT_NEAR(worldForceLimit(s, kBodyLimit)(0), 0.15 / std::sqrt(3.0), 1e-15);
+}
+
+// W's actuator term comes from the scenario (its simulation profile's actuator block), not from
+// this config: k sqrt(max scale_sigma^2 + noise_fraction^2) F_max per world axis, and W grows by its
+// one-step effect (B(m_low) f), which the closed-loop tests of W rely on.
+TEST(Settings, ActuatorErrorBoundComesFromTheScenario) {
+  const auto sc = rattle::model::Scenario::load(std::string(RATTLE_SOURCE_DIR) + "/config/scenarios/iss_two_walls.yaml");
+  TubeMpcSettings s = settings();
+  ASSERT_TRUE(s.actuator_error_in_w);
+  EXPECT_EQ(s.actuator_force_bound_N, Vec3::Zero());  // no scenario yet
+  s.applyScenario(sc);
+  const double sigma = std::sqrt(sc.actuator.force_scale_sigma.cwiseAbs2().maxCoeff() +
+                                 sc.actuator.force_noise_fraction * sc.actuator.force_noise_fraction);
+  ASSERT_GT(sigma, 0.0);
+  const Vec3 f_world = s.worldForceLimitForRobot();
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(s.actuator_force_bound_N(a), s.sigma_multiplier * sigma * f_world(a), 1e-15);
+  TubeMpcSettings off = settings();
+  off.actuator_error_in_w = false;
+  off.applyScenario(sc);
+  EXPECT_EQ(off.actuator_force_bound_N, Vec3::Zero());
+  const TubeModel with = buildTubeModel(s, f_world, 9.5, 0.009), without = buildTubeModel(off, f_world, 9.5, 0.009);
+  ASSERT_TRUE(with.ok() && without.ok());
+  const double dt = s.dt_s, m_low = with.mass_low_kg;
+  EXPECT_NEAR(with.axis[0].w_half(1) - without.axis[0].w_half(1), s.actuator_force_bound_N(0) / m_low * dt, 1e-12);
+  EXPECT_GT(with.axis[0].tightening_N, without.axis[0].tightening_N);
+  std::printf("actuator bound %.4f N per axis: Z %.4f m (%.4f without), tightening %.4f N (%.4f without) of %.4f N\n",
+              s.actuator_force_bound_N(0), with.axis[0].mrpi.extent(0), without.axis[0].mrpi.extent(0),
+              with.axis[0].tightening_N, without.axis[0].tightening_N, f_world(0));
 }
 
 TEST(Settings, BadValuesNameFileAndField) {

@@ -44,6 +44,11 @@ struct TubeMpcSettings {
   double sigma_multiplier{2.0};                            ///< W covers m in [m_hat - k sigma, m_hat + k sigma]
   double min_mass_kg{1.0};                                 ///< lower clamp of m_hat - k sigma
   model::Vec3 force_floor_N{model::Vec3::Constant(5e-4)};  ///< additive process-noise force bound per world axis
+  /// W also covers the scenario's actuator force error (model::ActuatorUncertainty, scale and white
+  /// fraction) at sigma_multiplier sigma, per world axis at that axis' limit: actuator_force_bound_N,
+  /// derived by applyScenario (0 without a scenario or with this false).
+  bool actuator_error_in_w{true};
+  model::Vec3 actuator_force_bound_N{model::Vec3::Zero()};
   double position_floor_m{0.0};                            ///< additive one-step position disturbance bound
   double velocity_floor_mps{0.0};                          ///< additive one-step velocity disturbance bound
   /// When the tube for sigma_multiplier leaves no nominal input, use the largest multiplier
@@ -77,7 +82,9 @@ struct TubeMpcSettings {
 
   /// Loads and validates `file`; throws model::ConfigError naming the file and field.
   static TubeMpcSettings load(const std::string& file);
-  /// The robot's facts: its planning force and torque limits. Throws std::invalid_argument when
+  /// The robot's facts: its planning force and torque limits and (actuator_error_in_w) the force
+  /// bound of its actuator error, k sqrt(max_i scale_sigma_i^2 + noise_fraction^2) times the world
+  /// force limit per axis. Throws std::invalid_argument when
   /// torque_norm_max would cut a torque the planner may plan (below |planning_torque_max|).
   void applyScenario(const model::Scenario& scenario);
   /// worldForceLimit(*this, force_max_body_N).
