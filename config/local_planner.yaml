@@ -56,5 +56,8 @@ node:                         # replanning (the ROS node and the in-process runn
                               # (each warm-started from the previous plan shifted), measured in the README
   replan_start: plan          # plan: from the current plan's state at t0 when the robot is within the tube's
                               # position extents of it, else from the estimate | measured: from the estimate
+  replan_start_max_lag: 1.0   # s; with plan: the robot may fly the plan up to this late (the tube places a late
+                              # plan where it matches the robot) and the next plan still starts at the plan's
+                              # state at t0 (its end, which can brake outside the margins); 0: no lag
   max_state_age: 1.0          # s; older odometry is stale and the plan is skipped
   tube_status_timeout: 1.0    # s; an older tube status no longer limits the plan's world force

@@ -28,7 +28,7 @@ if(NOT RATTLE_CORES_ONLY)
   # The node's output messages (node/local_plan_messages.cpp), without a roscore.
   rattle_add_gtest(rattle_local_planner_node_messages_test
     SOURCES test/test_plan_messages.cpp node/local_plan_messages.cpp
-    DEPS rattle_local_planner rattle_node_common)
+    DEPS rattle_local_planner rattle_node_common rattle_mission)
   # The node's input checks and solve request (node/local_planner_inputs.cpp), without a roscore.
   rattle_add_gtest(rattle_local_planner_node_inputs_test
     SOURCES test/test_node_inputs.cpp node/local_planner_inputs.cpp

@@ -2,30 +2,10 @@
 
 #include <cstdio>
 
-#include "rattle/model/rigid_body.h"
 #include "rattle/model/scenario.h"
 
 namespace rattle {
 namespace local_planner_node {
-
-model::Trajectory planRows(const local_planner::LocalPlan& plan) {
-  model::Trajectory rows;
-  const size_t N = plan.u.size();
-  for (size_t k = 0; k <= N && k < plan.x.size(); ++k) {
-    const model::State& x = plan.x[k];
-    const model::Input u = k < N ? plan.u[k] : model::Input::Zero();
-    model::TrajectoryPoint p;
-    p.t_s = plan.t0_s + static_cast<double>(k) * plan.dt_s;
-    p.r_world = x.segment<3>(model::kPos);
-    p.v_world = x.segment<3>(model::kVel);
-    p.q_world_body = model::quatFromState(x);
-    p.omega_body = x.segment<3>(model::kOmega);
-    p.force_world = p.q_world_body * model::Vec3(u.head<3>());
-    p.torque_body = u.tail<3>();
-    rows.add(p);
-  }
-  return rows;
-}
 
 rattle::LocalPlanInfo infoMsg(const local_planner::LocalPlan& plan, const local_planner::PlanRequest& req,
                               const rattle::Trajectory& out) {

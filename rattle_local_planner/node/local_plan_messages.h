@@ -1,7 +1,6 @@
 #pragma once
-// The local planner node's output messages built from a LocalPlan: the plan's rows (states and the
-// world force of each input), its info message, its markers and its diagnostics. ROS message
-// types, no ROS graph.
+// The local planner node's output messages built from a LocalPlan (its rows: mission::fromLocalPlan):
+// its info message, its markers and its diagnostics. ROS message types, no ROS graph.
 #include <cstdint>
 #include <string>
 #include <utility>
@@ -17,10 +16,6 @@
 
 namespace rattle {
 namespace local_planner_node {
-
-/// The rows of a plan with a solution (hasPlan): node k at t0 + k dt with its state and the input
-/// held from it (the world force R(q_k) F_k, the body torque; zero at the last node).
-model::Trajectory planRows(const local_planner::LocalPlan& plan);
 
 /// The info message of `plan`, solved for `req`, published with the plan message `out`.
 rattle::LocalPlanInfo infoMsg(const local_planner::LocalPlan& plan, const local_planner::PlanRequest& req,

@@ -91,6 +91,7 @@ class LocalPlannerNode {
     const local_planner_node::NodeSettings& ns = tuning_.current().node;
     replan_period_s_ = ns.replan_period_s;
     replan_start_ = ns.replan_start;
+    replan_start_max_lag_s_ = ns.replan_start_max_lag_s;
     max_state_age_s_ = ns.max_state_age_s;
     tube_status_timeout_s_ = ns.tube_status_timeout_s;
     timer_.setDeadline(ns.replan_period_s);
@@ -335,7 +336,8 @@ class LocalPlannerNode {
     // From the plan the tube MPC tracks (the last one published) when the robot is inside its tube.
     const mission::StartState start =
         mission::replanStart(replan_start_, state_, current_plan_.empty() ? nullptr : &current_plan_,
-                             state_stamp_.toSec(), tube_fresh ? &tube_extent_world_ : nullptr);
+                             state_stamp_.toSec(), tube_fresh ? &tube_extent_world_ : nullptr,
+                             replan_start_max_lag_s_);
     s->x0 = start.x0;
     s->from_plan = start.from_plan;
     return "";
@@ -347,7 +349,7 @@ class LocalPlannerNode {
     const double stamp_s = ok ? req.t0_s : ros::Time::now().toSec();
     // The fallback: the global plan's segment from its point nearest to the robot (glue), with its own inputs.
     const model::Trajectory rows =
-        ok ? local_planner_node::planRows(plan)
+        ok ? mission::fromLocalPlan(plan)
            : mission::fallbackSegment(global.trajectory, req.x0.segment<3>(model::kPos), stamp_s,
                                       settings_.horizon_steps, settings_.dt_s);
     {
@@ -370,6 +372,7 @@ class LocalPlannerNode {
   double tube_status_timeout_s_{1.0};
   std::atomic<double> replan_period_s_{12.0};  // the file's value from the constructor on
   mission::ReplanStart replan_start_{mission::ReplanStart::kPlan};  ///< not live-tunable
+  double replan_start_max_lag_s_{1.0};                              ///< not live-tunable
   double max_state_age_s_{1.0};
   std::string world_frame_;
   ros::Publisher plan_pub_, info_pub_, marker_pub_;

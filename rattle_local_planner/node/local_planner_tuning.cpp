@@ -12,6 +12,7 @@ NodeSettings NodeSettings::fromConfig(const model::ConfigNode& root, double hori
   const mission::ReplanSettings replan = mission::ReplanSettings::fromConfig(root, horizon_s);
   s.replan_period_s = replan.period_s;
   s.replan_start = replan.start;
+  s.replan_start_max_lag_s = replan.start_max_lag_s;
   s.max_state_age_s = n.getPositive("max_state_age");
   s.tube_status_timeout_s = n.getPositive("tube_status_timeout");
   return s;

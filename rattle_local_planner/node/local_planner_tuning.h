@@ -19,6 +19,7 @@ namespace local_planner_node {
 struct NodeSettings {
   double replan_period_s{3.0};        ///< s of ROS time between periodic replans (0 < period <= N dt)
   mission::ReplanStart replan_start{mission::ReplanStart::kPlan};
+  double replan_start_max_lag_s{1.0};  ///< s (mission::ReplanSettings::start_max_lag_s)
   double max_state_age_s{1.0};        ///< s; older odometry is stale and the plan is skipped
   double tube_status_timeout_s{1.0};  ///< s; an older tube status no longer limits the plan's force
   /// Reads root["node"]; `horizon_s`: the planner's N dt. Throws model::ConfigError naming the

@@ -215,6 +215,11 @@ void shiftMultipliers(const PlannerNlp& nlp, const WarmStart& warm, int shift, b
   start->zl.segment<kNf>(nlp.fisherIndex()) = zl.segment<kNf>(nlp.fisherIndex());
   start->zu.segment<kNf>(nlp.fisherIndex()) = zu.segment<kNf>(nlp.fisherIndex());
   start->lambda.segment<kNf>(nlp.fisherRow()) = lambda.segment<kNf>(nlp.fisherRow());
+  // The world bounds' braking rows (node N's): the previous plan's end's.
+  const int nb = nlp.numBoundBrakeRows();
+  if (nb > 0 && lambda.size() == m) {
+    start->lambda.segment(nlp.boundBrakeRow(), nb) = lambda.segment(nlp.boundBrakeRow(), nb);
+  }
   start->has_multipliers = true;
 }
 

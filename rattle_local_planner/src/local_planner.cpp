@@ -12,6 +12,7 @@
 #include "rattle/local_planner/ipopt_session.h"
 #include "rattle/local_planner/nlp_builder.h"
 #include "rattle/local_planner/planner_nlp.h"
+#include "rattle/local_planner/start_aware.h"
 #include "rattle/local_planner/structured_solver.h"
 #include "rattle/model/rigid_body.h"
 
@@ -115,6 +116,9 @@ RequestCheck LocalPlanner::validate(const PlanRequest& req) const {
 
 namespace {
 
+/// Below this last-node speed (m/s) the plan ends at rest: no stop past its end.
+constexpr double kStopSpeed_mps = 1e-6;
+
 /// The plan at the NLP point w: states (unit quaternions) and inputs, its Fisher information and
 /// predicted variances, objective and largest constraint violation.
 void extractPlan(const PlannerNlp& nlp, const Eigen::VectorXd& w, const PlanRequest& req, LocalPlan* out) {
@@ -170,6 +174,14 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
 
   if (hasPlan(out.status)) {
     extractPlan(nlp, res.plan, req, &out);
+    out.terminal_brake_reserve_m = terminalBrakingReserve(problem.nlp, req.world.obstacles, out.x.back());
+    // The stop past the plan's end that the flight loop flies if no plan follows (LocalPlan::stop_*).
+    const Vec3 v_end = out.x.back().segment<3>(model::kVel);
+    const double a_stop = out.terminal_brake_accel_mps2, speed = v_end.norm();
+    if (a_stop > 0.0 && speed > kStopSpeed_mps) {
+      out.stop_duration_s = speed / a_stop;
+      out.stop_force_world = -req.theta_hat(0) * a_stop / speed * v_end;
+    }
     // The final iterate (converged or not) and its multipliers seed the next plan.
     const PrimalDual& fin = res.final_point;
     if (res.finalized && fin.w.allFinite() && fin.lambda.allFinite()) {

@@ -19,7 +19,8 @@ constexpr double kInf = 1e19;
 PlannerNlp::PlannerNlp(const NlpProblem& p) : p_(p) {
   nobs_ = static_cast<int>(p_.obstacles.size());
   n_ = (p_.N + 1) * kBlock + kNf + 3 * p_.N * nobs_;
-  m_ = kRowsPerStage * p_.N + kNf + 2 * p_.N * nobs_ + forceRowsPerStage(p_.force_constraint) * p_.N;
+  m_ = kRowsPerStage * p_.N + kNf + 2 * p_.N * nobs_ + forceRowsPerStage(p_.force_constraint) * p_.N +
+       numBoundBrakeRows();
   nnz_jac_ = jacobian(nullptr, nullptr, nullptr, nullptr);
   nnz_h_ = hessian(nullptr, 0.0, nullptr, nullptr, nullptr, nullptr);
   jac_per_stage_ = stageJacobianEntries();
@@ -148,6 +149,12 @@ void PlannerNlp::constraints(const double* w, double* c) const {
       c[row + 1] = n.squaredNorm();
     }
   }
+  if (numBoundBrakeRows() > 0) {
+    const double* bN = w + blockIndex(p_.N);
+    for (int q = 0; q < kBoundBrakeRows; ++q) {
+      c[boundBrakeRow() + q] = bN[kPos + q / 2] + boundBrakeTerm(q, bN[model::kVel + q / 2]).psi;
+    }
+  }
   if (p_.force_constraint == WorldForceConstraint::kWorldBox) {
     for (int k = 0; k < p_.N; ++k) {
       const double* blk = w + blockIndex(k);
@@ -219,6 +226,18 @@ void PlannerNlp::constraintBounds(double* lo, double* hi) const {
       const double rad = p_.force_max_world.minCoeff();
       lo[r] = -kInf;
       hi[r] = rad * rad;
+    }
+  }
+  if (numBoundBrakeRows() > 0) {
+    const size_t kN = static_cast<size_t>(p_.N);
+    const Vec3 r_min = p_.position_min_per_node.empty() ? p_.position_min : p_.position_min_per_node[kN];
+    const Vec3 r_max = p_.position_max_per_node.empty() ? p_.position_max : p_.position_max_per_node[kN];
+    for (int i = 0; i < 3; ++i) {
+      const int r = boundBrakeRow() + 2 * i;
+      lo[r] = -kInf;
+      hi[r] = std::min(r_max(i), kInf);
+      lo[r + 1] = std::max(r_min(i), -kInf);
+      hi[r + 1] = kInf;
     }
   }
 }

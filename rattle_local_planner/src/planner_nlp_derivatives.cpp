@@ -363,7 +363,10 @@ void PlannerNlp::jacobianOther(const double* w, Sink& sink) const {
       const bool brake = brakingNode(k);
       Vec3 dv = Vec3::Zero();
       if constexpr (values) {
-        if (brake) dv = -brakingDepth(j, Eigen::Map<const Vec3>(w + pb + model::kVel)).d1 * p_.terminal_brake_normal[static_cast<size_t>(j)];
+        if (brake) {
+          const BrakeTerm b = brakingDepth(j, Eigen::Map<const Vec3>(w + pb + model::kVel));
+          dv = -b.d1 * p_.terminal_brake_normal[static_cast<size_t>(j)];
+        }
       }
       for (int i = 0; i < 3; ++i) put(row, pb + kPos + i, n(i));
       if (brake) {
@@ -371,6 +374,14 @@ void PlannerNlp::jacobianOther(const double* w, Sink& sink) const {
       }
       for (int i = 0; i < 3; ++i) put(row, ni + i, d(i) - Qn(i) / s);
       for (int i = 0; i < 3; ++i) put(row + 1, ni + i, 2.0 * n(i));
+    }
+  }
+  if (numBoundBrakeRows() > 0) {
+    const int bN = blockIndex(p_.N);
+    for (int q = 0; q < kBoundBrakeRows; ++q) {
+      const int i = q / 2;
+      put(boundBrakeRow() + q, bN + kPos + i, 1.0);
+      put(boundBrakeRow() + q, bN + model::kVel + i, values ? boundBrakeTerm(q, w[bN + model::kVel + i]).d1 : 0.0);
     }
   }
   if (p_.force_constraint == WorldForceConstraint::kWorldBox) {
@@ -557,6 +568,14 @@ void PlannerNlp::hessianOther(const double* w, double sigma, const double* lambd
         for (int a = 0; a < 3; ++a)
           for (int c = 0; c <= a; ++c) put(pb + model::kVel + a, pb + model::kVel + c, Hvv(a, c));
       }
+    }
+  }
+  // The world bounds' braking rows: on (v_i, v_i) lambda_q times the term's second derivative.
+  if (numBoundBrakeRows() > 0) {
+    const int bN = blockIndex(p_.N);
+    for (int q = 0; q < kBoundBrakeRows; ++q) {
+      const int vi = bN + model::kVel + q / 2;
+      put(vi, vi, values ? lambda[boundBrakeRow() + q] * boundBrakeTerm(q, w[vi]).d2 : 0.0);
     }
   }
 }

@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "rattle/local_planner/local_planner.h"
 #include "rattle/local_planner/nlp_builder.h"
@@ -16,6 +17,8 @@ namespace {
 /// staying free for the tangential motion.
 constexpr double kBrakeAuthority = 0.9;
 constexpr double kEscapeAuthority = 0.5;
+/// Position bounds at or beyond this (m) are none (NlpProblem's default 1e19).
+constexpr double kUnbounded = 1e18;
 
 /// Lower bound on a distance-like coordinate d(t) that starts at d0 with rate rate0: while it
 /// falls it is braked at m.brake_accel_mps2, then driven outwards at m.escape_accel_mps2 until its
@@ -50,6 +53,37 @@ Vec3 outwardNormal(const model::Ellipsoid& e, const Vec3& p) {
   }
   if (n.norm() < 1e-12) n = Vec3::UnitX();
   return n.normalized();
+}
+
+std::vector<Vec3> brakingNormals(const std::vector<model::Ellipsoid>& obstacles, const Vec3& r) {
+  std::vector<Vec3> out;
+  out.reserve(obstacles.size());
+  for (const auto& e : obstacles) out.push_back(outwardNormal(e, r));
+  return out;
+}
+
+double terminalBrakingReserve(const NlpProblem& p, const std::vector<model::Ellipsoid>& obstacles, const State& x_end) {
+  double worst = std::numeric_limits<double>::infinity();
+  if (!(p.terminal_brake_accel > 0.0)) return worst;
+  const Vec3 r = x_end.segment<3>(model::kPos);
+  const Vec3 v = x_end.segment<3>(model::kVel);
+  const double rho = p.clearance_per_node.empty() ? p.clearance : p.clearance_per_node.back();
+  for (const auto& e : obstacles) {
+    const double rate = outwardNormal(e, r).dot(v);
+    const double depth = rate < 0.0 ? rate * rate / (2.0 * p.terminal_brake_accel) : 0.0;
+    worst = std::min(worst, model::signedDistance(e, r) - rho - depth);
+  }
+  // The world bounds of node N, per axis and side (NlpProblem's braking rows for them).
+  const size_t kN = static_cast<size_t>(p.N);
+  const Vec3 r_min = p.position_min_per_node.empty() ? p.position_min : p.position_min_per_node[kN];
+  const Vec3 r_max = p.position_max_per_node.empty() ? p.position_max : p.position_max_per_node[kN];
+  const double two_a = 2.0 * p.terminal_brake_accel;
+  for (int i = 0; i < 3; ++i) {
+    const double out_hi = std::max(0.0, v(i)), out_lo = std::max(0.0, -v(i));
+    if (r_max(i) < kUnbounded) worst = std::min(worst, r_max(i) - r(i) - out_hi * out_hi / two_a);
+    if (r_min(i) > -kUnbounded) worst = std::min(worst, r(i) - r_min(i) - out_lo * out_lo / two_a);
+  }
+  return worst;
 }
 
 std::vector<double> startAwareClearance(const State& x0, const model::World& world, double rho, int N, double dt_s,
@@ -109,8 +143,7 @@ void applyStartAwareMargins(const LocalPlannerSettings& settings, const PlanRequ
   p->terminal_brake_accel = settings.terminal_braking ? escape.brake_accel_mps2 : 0.0;
   p->terminal_brake_normal.clear();
   if (p->terminal_brake_accel > 0.0) {
-    const Vec3 r_end = p->reference.back().segment<3>(model::kPos);
-    for (const auto& e : req.world.obstacles) p->terminal_brake_normal.push_back(outwardNormal(e, r_end));
+    p->terminal_brake_normal = brakingNormals(req.world.obstacles, p->reference.back().segment<3>(model::kPos));
   }
   out->terminal_brake_accel_mps2 = p->terminal_brake_accel;
   for (int k = 1; k <= N; ++k) {

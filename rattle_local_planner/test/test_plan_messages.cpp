@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "../node/local_plan_messages.h"
+#include "rattle/mission/glue.h"
 #include "rattle/model/rigid_body.h"
 #include "rattle/msgs/trajectory_msg.h"
 
@@ -46,32 +47,11 @@ LocalPlan threeNodePlan() {
 
 }  // namespace
 
-TEST(LocalPlanMessages, RowsCarryTheNodesAndTheWorldForceOfTheirInputs) {
-  const LocalPlan plan = threeNodePlan();
-  const rattle::model::Trajectory rows = lpn::planRows(plan);
-  ASSERT_EQ(rows.size(), 3u);
-  for (size_t k = 0; k < 3; ++k) {
-    const auto& r = rows.points[k];
-    EXPECT_NEAR(r.t_s, 10.0 + 0.3 * static_cast<double>(k), 1e-12);
-    EXPECT_NEAR((r.r_world - plan.x[k].segment<3>(rattle::model::kPos)).norm(), 0.0, 1e-12);
-    EXPECT_NEAR((r.v_world - plan.x[k].segment<3>(rattle::model::kVel)).norm(), 0.0, 1e-12);
-  }
-  // Node 0: identity attitude, the body force is the world force.
-  EXPECT_NEAR((rows.points[0].force_world - Vec3(0.1, 0, 0)).norm(), 0.0, 1e-12);
-  EXPECT_NEAR((rows.points[0].torque_body - Vec3(0.001, 0.002, 0.003)).norm(), 0.0, 1e-12);
-  // Node 1: turned 90 degrees about z, body x is world y.
-  EXPECT_NEAR((rows.points[1].force_world - Vec3(0, 0.1, 0)).norm(), 0.0, 1e-12);
-  EXPECT_NEAR(rows.points[1].omega_body.norm(), 0.0, 1e-15);
-  // Last node: no input held from it.
-  EXPECT_EQ(rows.points[2].force_world.norm(), 0.0);
-  EXPECT_EQ(rows.points[2].torque_body.norm(), 0.0);
-}
-
 TEST(LocalPlanMessages, InfoCarriesThePlanAndThePrior) {
   const LocalPlan plan = threeNodePlan();
   PlanRequest req;
   req.covariance = Eigen::Vector4d(15, 0.005, 0.006, 0.007).asDiagonal();
-  const rattle::Trajectory out = rattle::msgs::toMsg(lpn::planRows(plan), plan.t0_s, "world", "local", 7);
+  const rattle::Trajectory out = rattle::msgs::toMsg(rattle::mission::fromLocalPlan(plan), plan.t0_s, "world", "local", 7);
   const rattle::LocalPlanInfo info = lpn::infoMsg(plan, req, out);
   EXPECT_EQ(info.plan_id, 7u);
   EXPECT_EQ(info.source, "local");
@@ -94,7 +74,7 @@ TEST(LocalPlanMessages, InfoCarriesThePlanAndThePrior) {
 TEST(LocalPlanMessages, MarkersColourTheSourceAndShowEveryRow) {
   const LocalPlan plan = threeNodePlan();
   for (const char* source : {"local", "fallback"}) {
-    const rattle::Trajectory out = rattle::msgs::toMsg(lpn::planRows(plan), plan.t0_s, "world", source, 1);
+    const rattle::Trajectory out = rattle::msgs::toMsg(rattle::mission::fromLocalPlan(plan), plan.t0_s, "world", source, 1);
     const visualization_msgs::MarkerArray m = lpn::planMarkers(out);
     ASSERT_EQ(m.markers.size(), 2u);
     EXPECT_EQ(m.markers[0].type, visualization_msgs::Marker::LINE_STRIP);

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <thread>
 
@@ -347,6 +348,42 @@ double brakingReserve(const model::World& world, double margin, const State& x, 
 }
 }  // namespace
 
+namespace {
+/// A straight reference from r0 at constant velocity v over the 15 s after base.t0_s (attitude
+/// and rates of base.x0), and the request of base started on it at rest in rotation, Gamma = 0
+/// (no information term: the plan follows the reference).
+ReferenceTrajectory straightReference(const PlanRequest& base, const Vec3& r0, const Vec3& v) {
+  ReferenceTrajectory ref;
+  for (int i = 0; i <= 60; ++i) {
+    const double t = base.t0_s + 0.25 * i;
+    State x = base.x0;
+    x.segment<3>(model::kPos) = r0 + (t - base.t0_s) * v;
+    x.segment<3>(model::kVel) = v;
+    x.segment<3>(model::kOmega).setZero();
+    EXPECT_TRUE(ref.add(t, x));
+  }
+  return ref;
+}
+PlanRequest onStraightReference(const PlanRequest& base, const ReferenceTrajectory& ref, const Vec3& r0,
+                                const Vec3& v) {
+  PlanRequest req = base;
+  req.x0.segment<3>(model::kPos) = r0;
+  req.x0.segment<3>(model::kVel) = v;
+  req.x0.segment<3>(model::kOmega).setZero();
+  req.reference = &ref;
+  req.override_gamma = true;
+  req.gamma.setZero();
+  return req;
+}
+/// The plan of `req` with terminal braking on and off (settings otherwise `s`).
+LocalPlan planBraking(LocalPlannerSettings s, const model::MeasurementModel& mm, const PlanRequest& req,
+                      bool braking) {
+  s.terminal_braking = braking;
+  LocalPlanner planner(s, mm);
+  return planner.plan(req);
+}
+}  // namespace
+
 // Terminal braking: the robot and the reference move towards wall_1 from 0.11 m of clearance, the
 // reference reaching the margin (0.026 m) at the end of the 12 s horizon. With terminal braking the
 // plan's last node can still stop
@@ -358,28 +395,11 @@ TEST_F(IssPlannerTest, PlansEndWhereTheyCanStillBrakeOutsideTheClearance) {
   const Vec3 r0 = placeAtClearance(scenario.world, r_ref, r_ref + Vec3(0.0, 0.3, 0.0), 0.11);
   ASSERT_NEAR(scenario.world.clearance(r0), 0.11, 1e-6);
   const Vec3 v_ref(0.0, (0.11 - 0.026) / (settings.horizon_steps * settings.dt_s), 0.0);
-  ReferenceTrajectory into_wall;
-  for (int i = 0; i <= 60; ++i) {
-    const double t = base.t0_s + 0.25 * i;
-    State x = base.x0;
-    x.segment<3>(model::kPos) = r0 + (t - base.t0_s) * v_ref;
-    x.segment<3>(model::kVel) = v_ref;
-    x.segment<3>(model::kOmega).setZero();
-    ASSERT_TRUE(into_wall.add(t, x));
-  }
+  const ReferenceTrajectory into_wall = straightReference(base, r0, v_ref);
   double a_brake = 0.0, reserve[2] = {0.0, 0.0};
+  const PlanRequest req = onStraightReference(base, into_wall, r0, v_ref);
   for (bool braking : {true, false}) {
-    LocalPlannerSettings s = settings;
-    s.terminal_braking = braking;
-    LocalPlanner planner(s, iss::issMeasurementModel(scenario));
-    PlanRequest req = base;
-    req.x0.segment<3>(model::kPos) = r0;
-    req.x0.segment<3>(model::kVel) = v_ref;
-    req.x0.segment<3>(model::kOmega).setZero();
-    req.reference = &into_wall;
-    req.override_gamma = true;  // no information term: the plan follows the reference to the wall
-    req.gamma.setZero();
-    const LocalPlan p = planner.plan(req);
+    const LocalPlan p = planBraking(settings, iss::issMeasurementModel(scenario), req, braking);
     ASSERT_TRUE(hasPlan(p.status)) << "braking " << braking << ": " << toString(p.status) << " " << p.message;
     EXPECT_LT(p.max_constraint_violation, 1e-5);
     EXPECT_EQ(p.relaxed_nodes, 0);
@@ -390,10 +410,57 @@ TEST_F(IssPlannerTest, PlansEndWhereTheyCanStillBrakeOutsideTheClearance) {
       EXPECT_EQ(p.terminal_brake_accel_mps2, 0.0);
     }
     reserve[braking ? 0 : 1] = brakingReserve(req.world, p.required_clearance_m, p.x.back(), a_brake);
+    const Vec3 v_end = p.x.back().segment<3>(model::kVel);
+    if (braking) {
+      // The plan's own account of that reserve, and the stop it hands on past its end: straight
+      // from the last velocity at the braking deceleration, under the prior mass's force.
+      EXPECT_LE(p.terminal_brake_reserve_m, reserve[0] + 1e-9);  // also over the world bounds
+      EXPECT_GE(p.terminal_brake_reserve_m, -1e-4);
+      ASSERT_GT(v_end.norm(), 1e-3);
+      EXPECT_NEAR(p.stop_duration_s, v_end.norm() / a_brake, 1e-12);
+      EXPECT_LT((p.stop_force_world + req.theta_hat(0) * a_brake * v_end.normalized()).norm(), 1e-12);
+    } else {
+      EXPECT_EQ(p.terminal_brake_reserve_m, std::numeric_limits<double>::infinity());
+      EXPECT_EQ(p.stop_duration_s, 0.0);
+      EXPECT_TRUE(p.stop_force_world.isZero(0.0));
+    }
     std::printf("terminal braking %s: end clearance %.4f m (margin %.4f m), speed towards the wall %.4f m/s, braking "
                 "reserve %+.4f m (a %.4f m/s^2)\n",
                 braking ? "on " : "off", scenario.world.clearance(p.x.back().segment<3>(model::kPos)),
                 p.required_clearance_m, p.x.back()(model::kVel + 1), reserve[braking ? 0 : 1], a_brake);
+  }
+  EXPECT_GE(reserve[0], -1e-4);
+  EXPECT_LT(reserve[1], -1e-3);
+}
+
+// Terminal braking for the world bounds: the robot and the reference rise towards the top of the
+// box from 0.25 m below it, the reference reaching 5 mm below it at the end of the horizon. With
+// braking the last node can stop its rise inside the box at the braking deceleration; without it
+// the plan ends rising faster than that.
+TEST_F(IssPlannerTest, PlansEndWhereTheyCanStillBrakeInsideTheBounds) {
+  const PlanRequest base = iss::issRequest(scenario, reference, 19.0);
+  Vec3 r0 = base.x0.segment<3>(model::kPos);
+  r0.z() = scenario.world.bounds.max.z() - 0.25;
+  ASSERT_GT(scenario.world.clearance(r0), 0.1);
+  const Vec3 v_ref(0.0, 0.0, (0.25 - 0.005) / (settings.horizon_steps * settings.dt_s));
+  const ReferenceTrajectory up = straightReference(base, r0, v_ref);
+  double a_brake = 0.0, reserve[2] = {0.0, 0.0};
+  const PlanRequest req = onStraightReference(base, up, r0, v_ref);
+  for (bool braking : {true, false}) {
+    const LocalPlan p = planBraking(settings, iss::issMeasurementModel(scenario), req, braking);
+    ASSERT_TRUE(hasPlan(p.status)) << "braking " << braking << ": " << toString(p.status) << " " << p.message;
+    EXPECT_LT(p.max_constraint_violation, 1e-5);
+    EXPECT_EQ(p.relaxed_bound_nodes, 0);
+    if (braking) a_brake = p.terminal_brake_accel_mps2;
+    ASSERT_GT(a_brake, 0.0);
+    const State& xN = p.x.back();
+    const double rise = std::max(0.0, xN(model::kVel + 2));
+    reserve[braking ? 0 : 1] = scenario.world.bounds.max.z() - xN(model::kPos + 2) - rise * rise / (2.0 * a_brake);
+    if (braking) EXPECT_NEAR(p.terminal_brake_reserve_m, std::min(reserve[0], p.terminal_brake_reserve_m), 1e-12);
+    std::printf("terminal braking %s: end %.4f m below the top, rising at %.4f m/s, braking reserve %+.4f m "
+                "(a %.4f m/s^2)\n",
+                braking ? "on " : "off", scenario.world.bounds.max.z() - xN(model::kPos + 2), xN(model::kVel + 2),
+                reserve[braking ? 0 : 1], a_brake);
   }
   EXPECT_GE(reserve[0], -1e-4);
   EXPECT_LT(reserve[1], -1e-3);
@@ -506,3 +573,4 @@ TEST(ReferenceTrajectory, InterpolatesAndHoldsTheEnd) {
   EXPECT_EQ(ref.sample(20.0)(3), 0.0);
   EXPECT_NEAR(ref.sample(-5.0)(0), 0.0, 1e-12);
 }
+

@@ -25,6 +25,10 @@ model::Trajectory fromLocalPlan(const local_planner::LocalPlan& plan) {
     }
     tr.add(p);
   }
+  if (!tr.empty() && plan.stop_duration_s > 0.0 && plan.stop_force_world.allFinite()) {
+    tr.stop_duration_s = plan.stop_duration_s;
+    tr.points.back().force_world = plan.stop_force_world;
+  }
   return tr;
 }
 
@@ -79,6 +83,8 @@ const char* toString(ReferenceMode m) {
       return "holding";
     case ReferenceMode::kLocal:
       return "tracking local";
+    case ReferenceMode::kLocalStopping:
+      return "stopping (local plan ended)";
     case ReferenceMode::kLocalEnded:
       return "holding (local plan ended)";
     case ReferenceMode::kGlobal:
@@ -114,7 +120,9 @@ ReferenceChoice ReferenceSelector::select(double t) const {
   c.hold.t_s = t;
   if (have_local_ && (last_is_local_ || !have_global_ || t <= local_.endTime())) {
     c.plan = &local_;
-    c.mode = t <= local_.endTime() ? ReferenceMode::kLocal : ReferenceMode::kLocalEnded;
+    c.mode = t <= local_.endTime()   ? ReferenceMode::kLocal
+             : t < local_.restTime() ? ReferenceMode::kLocalStopping
+                                     : ReferenceMode::kLocalEnded;
   } else if (have_global_) {
     c.plan = &global_;
     c.mode = t <= global_.endTime() ? ReferenceMode::kGlobal : ReferenceMode::kGlobalEnded;

@@ -244,7 +244,7 @@ void MissionLoop::localPlannerStep(const Navigation& nav, const estimator::Estim
   const bool tube_usable = tube.problem().empty();
   const Vec3 z_extent = tube_usable ? tube.z_extent_world_m : Vec3::Zero();
   const StartState start = replanStart(replan_.start, nav.x, selector_.hasLocal() ? &selector_.localPlan() : nullptr,
-                                       t_, tube_usable ? &z_extent : nullptr);
+                                       t_, tube_usable ? &z_extent : nullptr, replan_.start_max_lag_s);
   local_planner::PlanRequest req;
   req.t0_s = t_;
   req.x0 = start.x0;

@@ -126,6 +126,7 @@ std::string toJson(const RunSummary& s, int indent) {
              ", \"force_limit_ratio\": " + num(p.force_limit_ratio) +
              ", \"plan_min_clearance_m\": " + num(p.plan_min_clearance_m) +
              ", \"relaxed_nodes\": " + std::to_string(p.relaxed_nodes) +
+             ", \"terminal_brake_reserve_m\": " + num(p.terminal_brake_reserve_m) +
              "}";
   }
   plans += s.plans.empty() ? "]" : "\n" + in + "]";

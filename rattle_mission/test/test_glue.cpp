@@ -81,6 +81,17 @@ TEST(Glue, LocalPlanKeepsItsInputsAsHeldWorldForceAndBodyTorque) {
   EXPECT_EQ(after.torque_body, Vec3::Zero());
   EXPECT_EQ(after.force_world, Vec3::Zero());
   EXPECT_EQ(after.v_world, Vec3::Zero());
+
+  // A plan with its stop: the trajectory carries it past the end, under the plan's stop force.
+  lp.stop_duration_s = 2.5;
+  lp.stop_force_world = Vec3(-0.04, 0, 0);
+  const model::Trajectory stop = mission::fromLocalPlan(lp);
+  EXPECT_EQ(stop.stop_duration_s, 2.5);
+  EXPECT_EQ(stop.points.back().force_world, lp.stop_force_world);
+  const model::TrajectoryPoint braking = model::sampleTrajectory(stop, 10.9 + 1.0);
+  EXPECT_EQ(braking.force_world, lp.stop_force_world);
+  EXPECT_LT((braking.v_world - Vec3(0.01 * (1.0 - 1.0 / 2.5), 0, 0)).norm(), 1e-15);
+  EXPECT_LT((model::sampleTrajectory(stop, 20.0).r_world - Vec3(3.0 + 0.5 * 2.5 * 0.01, 0, 0)).norm(), 1e-12);
 }
 
 TEST(Glue, FallbackStartsAtTheGlobalPointNearestTheRobot) {
@@ -140,6 +151,14 @@ TEST(Glue, ReferenceChoiceLocalThenGlobalThenHold) {
   EXPECT_EQ(sel.select(13.0).mode, mission::ReferenceMode::kLocalEnded);  // newest plan is local: it holds
   sel.setGlobalPlan(mission::fromGlobalPlan(twoPrimitives(), 12.0, kYaw90));  // a replan replaces it
   EXPECT_EQ(sel.select(13.0).mode, mission::ReferenceMode::kGlobal);
+  // A local plan with a stop past its end: stopping over it, then holding where it rests.
+  model::Trajectory with_stop = mission::fallbackSegment(sel.globalPlan(), Vec3(1, 2, 3), 14.0, 10, 0.1);
+  with_stop.stop_duration_s = 2.0;
+  sel.setLocalPlan(with_stop);
+  EXPECT_EQ(sel.select(14.5).mode, mission::ReferenceMode::kLocal);
+  EXPECT_EQ(sel.select(15.5).mode, mission::ReferenceMode::kLocalStopping);
+  EXPECT_STREQ(mission::toString(sel.select(15.5).mode), "stopping (local plan ended)");
+  EXPECT_EQ(sel.select(17.5).mode, mission::ReferenceMode::kLocalEnded);
 }
 
 TEST(Glue, WrenchRotatesClipsAndAddsTheTorqueFeedforward) {

@@ -198,7 +198,7 @@ Switch flySwitch(const Vec3& offset) {
   for (; t < t_switch - 1e-9; t += f.dt()) s.push_back(f.step(t));
   const Vec3 z = f.zExtent();
   const mission::StartState start = mission::replanStart(mission::ReplanStart::kPlan, f.estimated(t_switch, offset),
-                                                         &f.currentPlan(), t_switch, &z);
+                                                         &f.currentPlan(), t_switch, &z, 0.0);
   out.from_plan = start.from_plan;
   if (!f.plan(t_switch, start.x0, &plan)) return out;
   out.solved = true;
@@ -260,19 +260,34 @@ TEST(ReplanStart, PlanStateInsideTheTubeElseTheEstimate) {
   const Vec3 z(0.02, 0.02, 0.02);
   model::State x = model::makeState(Vec3(0.05 + 0.015, 0.0, 0.0), Vec3(0.012, 0, 0), Eigen::Quaterniond::Identity(),
                                     Vec3::Zero());
-  const mission::StartState in = mission::replanStart(mission::ReplanStart::kPlan, x, &plan, 15.0, &z);
+  const mission::StartState in = mission::replanStart(mission::ReplanStart::kPlan, x, &plan, 15.0, &z, 0.0);
   EXPECT_TRUE(in.from_plan);
   EXPECT_NEAR(in.x0(model::kPos), 0.05, 1e-12);
   EXPECT_NEAR(in.x0(model::kVel), 0.01, 1e-12);
   // Outside the tube, no tube, no plan, t0 past the plan, or the measured rule: the estimate.
   const Vec3 small(0.01, 0.01, 0.01);
-  EXPECT_FALSE(mission::replanStart(mission::ReplanStart::kPlan, x, &plan, 15.0, &small).from_plan);
-  EXPECT_FALSE(mission::replanStart(mission::ReplanStart::kPlan, x, &plan, 15.0, nullptr).from_plan);
-  EXPECT_FALSE(mission::replanStart(mission::ReplanStart::kPlan, x, nullptr, 15.0, &z).from_plan);
-  EXPECT_FALSE(mission::replanStart(mission::ReplanStart::kPlan, x, &plan, 21.0, &z).from_plan);
-  const mission::StartState m = mission::replanStart(mission::ReplanStart::kMeasured, x, &plan, 15.0, &z);
+  EXPECT_FALSE(mission::replanStart(mission::ReplanStart::kPlan, x, &plan, 15.0, &small, 0.0).from_plan);
+  EXPECT_FALSE(mission::replanStart(mission::ReplanStart::kPlan, x, &plan, 15.0, nullptr, 1.0).from_plan);
+  EXPECT_FALSE(mission::replanStart(mission::ReplanStart::kPlan, x, nullptr, 15.0, &z, 1.0).from_plan);
+  EXPECT_FALSE(mission::replanStart(mission::ReplanStart::kPlan, x, &plan, 21.0, &z, 1.0).from_plan);
+  const mission::StartState m = mission::replanStart(mission::ReplanStart::kMeasured, x, &plan, 15.0, &z, 1.0);
   EXPECT_FALSE(m.from_plan);
   EXPECT_EQ(m.x0, x);
+  // A robot flying the plan late: outside the small tube around the plan at t0, inside it around
+  // the plan 0.36 s earlier. Allowed that lag it is on the plan, and the next plan starts at the
+  // plan's state at t0; allowed less, it starts from the estimate.
+  const model::State late = model::makeState(Vec3(0.0365, 0.0, 0.0), Vec3(0.01, 0, 0),
+                                             Eigen::Quaterniond::Identity(), Vec3::Zero());
+  EXPECT_FALSE(mission::replanStart(mission::ReplanStart::kPlan, late, &plan, 15.0, &small, 0.0).from_plan);
+  const mission::StartState lagged = mission::replanStart(mission::ReplanStart::kPlan, late, &plan, 15.0, &small, 2.0);
+  ASSERT_TRUE(lagged.from_plan);
+  EXPECT_NEAR(lagged.lag_s, 0.36, 1e-9);  // the least lag in 0.02 s steps with 0.05 - 0.01 lag - 0.0365 <= 0.01
+  EXPECT_NEAR(lagged.x0(model::kPos), 0.05, 1e-12);
+  EXPECT_FALSE(mission::replanStart(mission::ReplanStart::kPlan, late, &plan, 15.0, &small, 0.2).from_plan);
+  // Not before the plan's start: a robot beyond it is not on the plan however late.
+  const model::State before = model::makeState(Vec3(-0.2, 0, 0), Vec3::Zero(), Eigen::Quaterniond::Identity(),
+                                               Vec3::Zero());
+  EXPECT_FALSE(mission::replanStart(mission::ReplanStart::kPlan, before, &plan, 15.0, &z, 10.0).from_plan);
 }
 
 // A replan at the period from the current plan's state: the tube MPC switches without a jump; a

@@ -12,6 +12,9 @@ bool Trajectory::valid(std::string* why) const {
     return false;
   };
   if (points.empty()) return fail("plan has no rows");
+  if (!std::isfinite(stop_duration_s) || stop_duration_s < 0.0) {
+    return fail("stop duration " + std::to_string(stop_duration_s) + " s is not finite and >= 0");
+  }
   for (size_t i = 0; i < points.size(); ++i) {
     const TrajectoryPoint& p = points[i];
     if (!std::isfinite(p.t_s) || !p.r_world.allFinite() || !p.v_world.allFinite() || !p.omega_body.allFinite() ||
@@ -57,9 +60,20 @@ TrajectoryPoint sampleTrajectory(const Trajectory& tr, double t) {
   if (t >= pts.back().t_s) {
     TrajectoryPoint p = pts.back();
     p.t_s = t;
-    p.v_world.setZero();
+    const double T = tr.stop_duration_s;
+    if (T > 0.0) {
+      // Constant deceleration v_N / T along the last velocity: v = v_N (1 - tau / T).
+      // At rest from restTime() on (compared as such: t - t_N may round below T there).
+      const bool rests = t >= tr.restTime();
+      const double tau = rests ? T : t - pts.back().t_s;
+      p.r_world += p.v_world * (tau - 0.5 * tau * tau / T);
+      p.v_world *= 1.0 - tau / T;
+      if (rests) p.force_world.setZero();
+    } else {
+      p.v_world.setZero();
+      p.force_world.setZero();
+    }
     p.omega_body.setZero();
-    p.force_world.setZero();
     p.torque_body.setZero();
     return p;
   }

@@ -14,6 +14,7 @@ rattle::Trajectory toMsg(const model::Trajectory& trajectory, double stamp_s, co
   m.header.frame_id = frame_id;
   m.source = source;
   m.plan_id = plan_id;
+  m.stop_duration = trajectory.stop_duration_s;
   m.points.reserve(trajectory.size());
   for (const model::TrajectoryPoint& p : trajectory.points) {
     rattle::TrajectoryPoint row;
@@ -44,6 +45,10 @@ bool fromMsg(const rattle::Trajectory& m, const Eigen::Quaterniond& attitude_if_
   trajectory->points.reserve(m.points.size());
   if (has_attitude != nullptr) *has_attitude = true;
   if (m.points.empty()) return fail("empty trajectory");
+  if (!std::isfinite(m.stop_duration) || m.stop_duration < 0.0) {
+    return fail("stop_duration " + std::to_string(m.stop_duration) + " s is not finite and >= 0");
+  }
+  trajectory->stop_duration_s = m.stop_duration;
   for (size_t i = 0; i < m.points.size(); ++i) {
     const rattle::TrajectoryPoint& row = m.points[i];
     model::TrajectoryPoint p;

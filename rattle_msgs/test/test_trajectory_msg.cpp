@@ -91,11 +91,17 @@ TEST(TrajectoryMsg, DropsASegmentJoinAndRejectsWhatIsInvalid) {
   bad.points[0].velocity.x = std::nan("");
   EXPECT_FALSE(msgs::fromMsg(bad, hold, &plan, &why));
   EXPECT_FALSE(msgs::fromMsg(rattle::Trajectory(), hold, &plan, &why));
+  bad = makeTrajectory(5.0, 3, true);
+  bad.stop_duration = -0.5;
+  EXPECT_FALSE(msgs::fromMsg(bad, hold, &plan, &why));
+  EXPECT_NE(why.find("stop_duration"), std::string::npos) << why;
 }
 
 TEST(TrajectoryMsg, RoundTripsTheTrajectory) {
-  const model::Trajectory t = makeModelTrajectory(42.0, 6);
+  model::Trajectory t = makeModelTrajectory(42.0, 6);
+  t.stop_duration_s = 7.5;
   const rattle::Trajectory m = msgs::toMsg(t, 42.0, "world", "local", 7);
+  EXPECT_EQ(m.stop_duration, 7.5);
   EXPECT_EQ(m.source, "local");
   EXPECT_EQ(m.plan_id, 7u);
   EXPECT_EQ(m.header.frame_id, "world");
@@ -110,6 +116,7 @@ TEST(TrajectoryMsg, RoundTripsTheTrajectory) {
   bool has_attitude = false;
   ASSERT_TRUE(msgs::fromMsg(m, Eigen::Quaterniond::Identity(), &back, &why, &has_attitude)) << why;
   EXPECT_TRUE(has_attitude);
+  EXPECT_EQ(back.stop_duration_s, 7.5);
   ASSERT_EQ(back.size(), t.size());
   for (size_t i = 0; i < t.size(); ++i) {
     const auto& a = t.points[i];

@@ -27,6 +27,8 @@ void fillReference(const Plan& plan, double t0, double dt, int N, Reference* ref
           t_next = std::min(tb, it->t_s);
         } else if (t < plan.startTime()) {
           t_next = std::min(tb, plan.startTime());
+        } else if (t < plan.restTime()) {  // the stop past the end: its force until it rests
+          t_next = std::min(tb, plan.restTime());
         }
         impulse += (t_next - t) * q.force_world;
         t = t_next;

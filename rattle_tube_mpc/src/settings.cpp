@@ -111,7 +111,8 @@ std::string TubeMpcSettings::summary() const {
   os << "dt " << dt_s << " s, N " << horizon_steps << ", wrench " << wrench_rate_hz << " Hz, Q [" << q_position << ", "
      << q_velocity << "], R " << r_force << ", P [" << p_position << ", " << p_velocity << "], LQR [" << lqr_q_position
      << ", " << lqr_q_velocity << " | " << lqr_r_force << "], W at m +- " << sigma_multiplier << " sigma + floor "
-     << force_floor_N.transpose() << " N + actuator " << actuator_force_bound_N.transpose() << " N, epsilon " << mrpi_epsilon << ", attitude wn " << attitude_natural_frequency_radps
+     << force_floor_N.transpose() << " N + actuator " << actuator_force_bound_N.transpose() << " N, epsilon "
+     << mrpi_epsilon << ", attitude wn " << attitude_natural_frequency_radps
      << " rad/s zeta " << attitude_damping_ratio << " cap " << torque_norm_max_Nm << " N m, force limit "
      << worldForceLimitNames().name(world_force_limit);
   return os.str();

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "rattle/tube_mpc/plan.h"
 
@@ -48,6 +49,47 @@ TEST(Plan, HoldsFinalPoseAtRestAfterTheEnd) {
   EXPECT_LT((before.r_world - p.points.front().r_world).norm(), 1e-15);
 }
 
+// A plan with a stop past its end (a local plan's terminal braking): position and velocity run on
+// continuously from the last row, the velocity falls linearly to zero over the stop under the
+// last row's force, then the plan rests where the stop ends.
+TEST(Plan, PastTheEndFollowsItsStopThenRests) {
+  Plan p = cubicPlan(Vec3(1, 2, 3), Vec3(0.03, -0.02, 0.01), Vec3::Zero(), Vec3::Zero(), 5.0, 5);  // ends at 6.2 s
+  const double T = 4.0;
+  p.stop_duration_s = T;
+  const Vec3 v_end = p.points.back().v_world, r_end = p.points.back().r_world;
+  p.points.back().force_world = -9.6 * v_end / T;  // m a for a = |v_end| / T along -v_end
+  ASSERT_TRUE(p.valid());
+  EXPECT_DOUBLE_EQ(p.restTime(), 6.2 + T);
+  const PlanPoint at_end = samplePlan(p, 6.2);
+  EXPECT_LT((at_end.r_world - r_end).norm(), 1e-15);
+  EXPECT_LT((at_end.v_world - v_end).norm(), 1e-15);
+  for (double tau = 0.0; tau < T; tau += 0.37) {
+    const PlanPoint s = samplePlan(p, 6.2 + tau);
+    EXPECT_LT((s.v_world - v_end * (1.0 - tau / T)).norm(), 1e-15) << tau;
+    EXPECT_LT((s.force_world - p.points.back().force_world).norm(), 1e-15) << tau;
+    // The position is the integral of the velocity (central difference).
+    const double h = 1e-4;
+    const Vec3 dr = (samplePlan(p, 6.2 + tau + h).r_world - samplePlan(p, 6.2 + tau - h).r_world) / (2 * h);
+    if (tau > h) {
+      EXPECT_LT((dr - s.v_world).norm(), 1e-9) << tau;
+    }
+  }
+  const PlanPoint rest = samplePlan(p, 6.2 + T + 3.0);
+  EXPECT_LT((rest.r_world - (r_end + 0.5 * T * v_end)).norm(), 1e-15);
+  EXPECT_TRUE(rest.v_world.isZero(0.0));
+  EXPECT_TRUE(rest.force_world.isZero(0.0));
+  // The reference force averages the stop's force over the step that straddles the rest time.
+  Reference ref;
+  fillReference(p, 6.2 + T - 0.05, 0.2, 3, &ref);
+  EXPECT_LT((ref.force_world.col(0) - 0.25 * p.points.back().force_world).norm(), 1e-15);
+  EXPECT_TRUE(ref.force_world.col(1).isZero(0.0));
+  EXPECT_LT((ref.x_world.col(2).head<3>() - rest.r_world).norm(), 1e-15);
+  // Without a stop the last row's force is not flown: at rest at once.
+  p.stop_duration_s = 0.0;
+  EXPECT_TRUE(samplePlan(p, 6.3).force_world.isZero(0.0));
+  EXPECT_TRUE(samplePlan(p, 6.3).v_world.isZero(0.0));
+}
+
 TEST(Plan, ReferenceForceIsTheHeldForceAveragedOverEachStep) {
   const Plan p = cubicPlan(Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), 0.0, 4);  // rows at 0, .3, .6, .9
   Reference ref;
@@ -73,6 +115,12 @@ TEST(Plan, ValidityChecks) {
   p.points[1].v_world(1) = std::nan("");
   EXPECT_FALSE(p.valid(&why));
   EXPECT_FALSE(Plan().valid(&why));
+  for (double stop : {-1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    p = cubicPlan(Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), 0.0, 3);
+    p.stop_duration_s = stop;
+    EXPECT_FALSE(p.valid(&why)) << stop;
+    EXPECT_NE(why.find("stop duration"), std::string::npos) << why;
+  }
 }
 
 // A plan from rest that arrives 2.4 s after its start: a robot still at rest at the start is

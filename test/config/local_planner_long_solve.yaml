@@ -48,5 +48,6 @@ solver:
 node:
   replan_period: 12.0         # s: the longest period (N dt): no periodic replan before the test's own replans end
   replan_start: measured      # each solve starts from the test's odometry
+  replan_start_max_lag: 1.0   # s (used by replan_start: plan only)
   max_state_age: 1.0
   tube_status_timeout: 1.0

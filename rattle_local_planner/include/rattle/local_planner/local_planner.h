@@ -123,6 +123,18 @@ struct LocalPlan {
   /// Deceleration (m/s^2) at which the last node can stop an approach outside the clearance
   /// (terminal braking, NlpProblem::terminal_brake_accel); 0: off.
   double terminal_brake_accel_mps2{0.0};
+  /// How far outside node N's clearance and bounds braking at that deceleration stops the plan
+  /// end's approach to the nearest obstacle (along the outward normals at the end itself) or bound
+  /// (terminalBrakingReserve; m, < 0: the next plan starting there must relax them); +inf when
+  /// braking is off.
+  double terminal_brake_reserve_m{std::numeric_limits<double>::infinity()};
+  /// The plan's stop past its end (terminal braking on and the last node moving): a straight-line
+  /// stop from the last velocity at terminal_brake_accel_mps2, over stop_duration_s (s), under
+  /// stop_force_world (N, the prior mass estimate's). The flight loop hands it on with the plan
+  /// (model::Trajectory::stop_duration_s), so that the controller, looking past the plan's end,
+  /// follows the plan to its end and then this stop. 0 and zero: at rest at the last node.
+  double stop_duration_s{0.0};
+  Vec3 stop_force_world{Vec3::Zero()};
 };
 
 struct WarmStart;

@@ -82,9 +82,10 @@ struct NlpProblem {
 /// Smoothing speed of brakeTerm (m/s): at most delta^2 / 4 of extra squared speed (conservative).
 constexpr double kBrakeSpeedSmoothing = 1e-3;
 
-/// The terminal braking term of the approach rate w = n^T v (m/s, negative when approaching) and
-/// its first two derivatives in w: psi = h(w)^2 with h(w) = (w - sqrt(w^2 + delta^2)) / 2, a
-/// smooth min(0, w) that is never above it, so psi >= min(0, w)^2 (the squared approach speed).
+/// The terminal braking term of the approach rate w = u^T v (m/s, u the obstacle's braking normal,
+/// negative when approaching) and its first two derivatives in w: psi = h(w)^2 with
+/// h(w) = (w - sqrt(w^2 + delta^2)) / 2, a smooth min(0, w) that is never above it, so
+/// psi >= min(0, w)^2 (the squared approach speed).
 struct BrakeTerm {
   double psi{0.0}, d1{0.0}, d2{0.0};
 };
@@ -179,6 +180,22 @@ class PlannerNlp {
     return c == WorldForceConstraint::kWorldBox ? 3 : c == WorldForceConstraint::kBall ? 1 : 0;
   }
   int forceRow(int k) const { return fisherRow() + kNf + 2 * p_.N * nobs_ + forceRowsPerStage(p_.force_constraint) * k; }
+  /// Terminal braking for the world bounds (braking on): 6 rows after the force rows, for axis i
+  /// row 2i: r_N,i + psi(-v_N,i) / (2 a_b) <= node N's upper bound (where braking at a_b stops an
+  /// outward motion), row 2i + 1: r_N,i - psi(v_N,i) / (2 a_b) >= its lower bound; each concave
+  /// (resp. convex) in v, like the obstacles' braking term.
+  static constexpr int kBoundBrakeRows = 6;
+  int boundBrakeRow() const { return forceRow(p_.N); }
+  int numBoundBrakeRows() const { return p_.terminal_brake_accel > 0.0 ? kBoundBrakeRows : 0; }
+  /// The value of bound braking row q (0..5) at node N's position r and velocity v, with its
+  /// derivative and second derivative in v_i (i = q / 2).
+  BrakeTerm boundBrakeTerm(int q, double v_i) const {
+    const double scale = 1.0 / (2.0 * p_.terminal_brake_accel);
+    BrakeTerm b = brakeTerm(q % 2 == 0 ? -v_i : v_i);
+    // Upper: + psi(-v): d/dv = -psi', d2 = psi''. Lower: - psi(v): d/dv = -psi', d2 = -psi''.
+    if (q % 2 == 0) return BrakeTerm{b.psi * scale, -b.d1 * scale, b.d2 * scale};
+    return BrakeTerm{-b.psi * scale, -b.d1 * scale, -b.d2 * scale};
+  }
   int numObstacles() const { return nobs_; }
   const NlpProblem& problem() const { return p_; }
 

@@ -4,6 +4,7 @@
 /// is (inside a margin, or heading into it) can reach per node (see the README).
 #include <vector>
 
+#include "rattle/local_planner/planner_nlp.h"
 #include "rattle/model/types.h"
 #include "rattle/model/world.h"
 
@@ -38,6 +39,19 @@ std::vector<double> startAwareClearance(const State& x0, const model::World& wor
 /// brake before them, to what the profile reaches by t_k.
 void startAwareBounds(const State& x0, const model::Bounds& bounds, int N, double dt_s, const EscapeModel& escape,
                       std::vector<Vec3>* lower, std::vector<Vec3>* upper);
+
+/// Terminal braking's directions (NlpProblem::terminal_brake_normal): the outward normal of each
+/// obstacle at position r.
+std::vector<Vec3> brakingNormals(const std::vector<model::Ellipsoid>& obstacles, const Vec3& r);
+/// How far outside the clearance of node N (m; < 0: inside) braking at p.terminal_brake_accel
+/// stops the approach of the end state x_end to each obstacle of `obstacles` (the world's, in the
+/// order of p's) and to each side of node N's position bounds, the worst over them: signed
+/// distance - rho_N - (n^T v)^2 / (2 a) where n^T v < 0, with n the outward normal at x_end's own
+/// position (what the next plan's start-aware clearance assumes; the NLP's row measures the
+/// approach along the fixed terminal_brake_normal), and per axis the distance to the bound less
+/// (outward speed)^2 / (2 a). +infinity when braking is off, or with no obstacles and no bounds.
+double terminalBrakingReserve(const NlpProblem& p, const std::vector<model::Ellipsoid>& obstacles,
+                              const State& x_end);
 
 /// Separating direction for point p and an ellipsoid: the outward normal at the nearest surface
 /// point (also the initial guess of the NLP's separating directions).

@@ -24,7 +24,8 @@ namespace mission {
 using model::Vec3;
 
 /// A solved local plan as a trajectory: rows at t0 + k dt with the plan's states; row k holds the
-/// plan's input u_k (its body force rotated into the world frame at the row's attitude, its torque).
+/// plan's input u_k (its body force rotated into the world frame at the row's attitude, its torque);
+/// the last row holds the plan's stop force, over its stop_duration_s (LocalPlan::stop_duration_s).
 model::Trajectory fromLocalPlan(const local_planner::LocalPlan& plan);
 
 /// A global plan (translational, world forces) that starts at t_start_s, flown at a fixed attitude.
@@ -42,7 +43,8 @@ model::Trajectory fallbackSegment(const model::Trajectory& global, const Vec3& r
                                   double dt_s);
 
 /// The controller's reference and where it comes from.
-enum class ReferenceMode { kHold, kLocal, kLocalEnded, kGlobal, kGlobalEnded };
+/// kLocalStopping: past the local plan's end, on its stop (model::Trajectory::stop_duration_s).
+enum class ReferenceMode { kHold, kLocal, kLocalStopping, kLocalEnded, kGlobal, kGlobalEnded };
 const char* toString(ReferenceMode m);
 
 struct ReferenceChoice {

@@ -111,6 +111,8 @@ struct PlanRecord {
   /// nodes whose clearance the planner relaxed because the start state could not meet it.
   double plan_min_clearance_m{0.0};
   int relaxed_nodes{0};
+  /// LocalPlan::terminal_brake_reserve_m (m; null in JSON when braking is off or there are no obstacles).
+  double terminal_brake_reserve_m{0.0};
 };
 
 /// Per-run summary (the ROS demo's summary.json uses the same names, with runner "ros").

@@ -8,7 +8,11 @@
 /// - attitude by slerp, angular velocity linearly;
 /// - inputs (force_world, torque_body) held from a row to the next (zero-order hold, as both
 ///   planners define them);
-/// - before the first row: the first row; after the last row: the last pose at rest, zero inputs.
+/// - before the first row: the first row;
+/// - after the last row: its stop, when stop_duration_s > 0: a straight-line stop from the last
+///   row's velocity at constant deceleration (v_N / stop_duration_s), the last row's force_world
+///   (the force that decelerates it) held over it, then at rest where it ends; else the last pose
+///   at rest at once. Zero torque, the last attitude at rest throughout.
 /// Times are absolute seconds on the caller's clock.
 #include <string>
 #include <vector>
@@ -30,12 +34,20 @@ struct TrajectoryPoint {
 
 struct Trajectory {
   std::vector<TrajectoryPoint> points;  ///< strictly increasing t_s
+  /// Duration (s) of the stop after the last row (see the file comment); 0: none. A local plan
+  /// ends where this stop, at its terminal braking deceleration, keeps clear of the obstacles, so
+  /// a controller that looks past the plan's end follows that stop rather than cutting towards a
+  /// hold at the last position.
+  double stop_duration_s{0.0};
 
   bool empty() const { return points.empty(); }
   size_t size() const { return points.size(); }
   double startTime() const { return points.front().t_s; }
   double endTime() const { return points.back().t_s; }
-  /// True when non-empty, finite, with strictly increasing times and unit quaternions (1e-6).
+  /// When the trajectory is at rest for good: endTime() + stop_duration_s.
+  double restTime() const { return points.back().t_s + stop_duration_s; }
+  /// True when non-empty, finite, with strictly increasing times and unit quaternions (1e-6), and a
+  /// finite stop_duration_s >= 0.
   bool valid(std::string* why = nullptr) const;
   /// Appends a row; false (nothing added) when t is not after the last row or a value is not finite.
   /// The quaternion is normalised and its sign chosen nearest to the previous row's.
