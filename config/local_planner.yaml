@@ -43,6 +43,8 @@ solver:
                               # monotone as the fallback); measured in the README
   threads: 1                  # structured only: 1 | 2 (a helper thread evaluates half of the stages'
                               # derivatives; one thread under a timing profile); measured in the README
+  ipopt_fallback: true        # structured only: when it fails without a feasible iterate, Ipopt solves the
+                              # same problem from the same start in the rest of the budget (README)
   max_iterations: 400
   tolerance: 1.0e-6           # overall NLP error (Ipopt's tol; the structured solver uses the same test)
   constraint_tolerance: 1.0e-6

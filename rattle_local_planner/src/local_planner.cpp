@@ -167,13 +167,26 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
   out.warm_started = shift >= 0;
 
   SolveResult res = structured_ ? structured_->solve(start, budget, &cancel_) : session_->solve(start, budget, &cancel_);
+  const PlannerNlp* solved = &nlp;
+  if (structured_ && settings_.ipopt_fallback && res.status == PlanStatus::kFailedNoFeasible && !budget.expired() &&
+      !cancel_.load()) {
+    // The structured method can fail on a hard non-convex start where Ipopt's inertia-corrected
+    // filter method still finds a plan (seen at an extreme Gamma): the same problem and start.
+    if (!fallback_) fallback_.reset(new IpoptSession(settings_));
+    const PlannerNlp& ip = fallback_->prepare(StartKind::kCold, problem.nlp);
+    SolveResult again = fallback_->solve(start, budget, &cancel_);
+    again.iterations += res.iterations;
+    out.fallback_solver = true;
+    res = std::move(again);
+    solved = &ip;
+  }
   out.status = res.status;
   out.message = res.message;
   out.iterations = res.iterations;
   out.kkt_error = res.kkt_error;
 
   if (hasPlan(out.status)) {
-    extractPlan(nlp, res.plan, req, &out);
+    extractPlan(*solved, res.plan, req, &out);
     out.terminal_brake_reserve_m = terminalBrakingReserve(problem.nlp, req.world.obstacles, out.x.back());
     // The stop past the plan's end that the flight loop flies if no plan follows (LocalPlan::stop_*).
     const Vec3 v_end = out.x.back().segment<3>(model::kVel);
@@ -184,7 +197,8 @@ LocalPlan LocalPlanner::plan(const PlanRequest& req) {
     }
     // The final iterate (converged or not) and its multipliers seed the next plan.
     const PrimalDual& fin = res.final_point;
-    if (res.finalized && fin.w.allFinite() && fin.lambda.allFinite()) {
+    // (Not from the fallback's: the next plan is the structured solver's again, from a cold start.)
+    if (res.finalized && !out.fallback_solver && fin.w.allFinite() && fin.lambda.allFinite()) {
       if (!warm_) warm_.reset(new WarmStart);
       warm_->t0_s = req.t0_s;
       warm_->num_obstacles = nlp.numObstacles();

@@ -117,6 +117,7 @@ LocalPlannerSettings LocalPlannerSettings::fromConfig(const ConfigNode& root, co
   s.constraint_tolerance = so.getPositive("constraint_tolerance");
   s.wall_time_budget_s = so.getPositive("wall_time_budget");
   s.solver_threads = so.getIntInRange("threads", 1, 2);
+  s.ipopt_fallback = so.getBool("ipopt_fallback");
   s.exact_hessian = so.getBool("exact_hessian");
   s.warm_start = so.getBool("warm_start");
   s.print_level = so.getIntInRange("print_level", 0, 12);
@@ -138,7 +139,9 @@ std::string LocalPlannerSettings::summary() const {
     << model::InformationWeighting::modeNames().name(weighting.mode)
     << ", solver " << solverMethodNames().name(solver)
     << (solver == SolverMethod::kStructured ? std::string(" (") + barrierStrategyNames().name(barrier) + " barrier, " +
-                                                  std::to_string(solver_threads) + (solver_threads == 1 ? " thread)" : " threads)")
+                                                  std::to_string(solver_threads) +
+                                                  (solver_threads == 1 ? " thread" : " threads") +
+                                                  (ipopt_fallback ? ", Ipopt fallback)" : ")")
                                             : std::string())
     << ", Hessian " << (exact_hessian ? "exact" : "limited-memory") << ", budget " << wall_time_budget_s << " s";
   return o.str();

@@ -574,3 +574,35 @@ TEST(ReferenceTrajectory, InterpolatesAndHoldsTheEnd) {
   EXPECT_NEAR(ref.sample(-5.0)(0), 0.0, 1e-12);
 }
 
+
+// The structured method fails without a feasible iterate on cold starts at rest near wall_1 with
+// the reference running into it at 0.03-0.04 m/s (the information term on); with the Ipopt
+// fallback (the default) the same request gets a plan, flagged as the fallback's.
+TEST_F(IssPlannerTest, FallsBackToIpoptWhereTheStructuredMethodFails) {
+  if (settings.solver != SolverMethod::kStructured) GTEST_SKIP() << "the fallback is the structured solver's";
+  const PlanRequest base = iss::issRequest(scenario, reference, 19.0);
+  const Vec3 r_ref = base.x0.segment<3>(model::kPos);
+  int structured_failed = 0;
+  for (double speed : {0.02, 0.03, 0.04}) {
+    const Vec3 r0 = placeAtClearance(scenario.world, r_ref, r_ref + Vec3(0.0, 0.3, 0.0), 0.08);
+    const ReferenceTrajectory ref = straightReference(base, r0, Vec3(0.0, speed, 0.0));
+    PlanRequest req = onStraightReference(base, ref, r0, Vec3::Zero());
+    req.override_gamma = false;  // the covariance weighting: the information term on
+    LocalPlannerSettings s = settings;
+    ASSERT_TRUE(s.ipopt_fallback);
+    s.ipopt_fallback = false;
+    const LocalPlan alone = LocalPlanner(s, iss::issMeasurementModel(scenario)).plan(req);
+    const LocalPlan with = LocalPlanner(settings, iss::issMeasurementModel(scenario)).plan(req);
+    ASSERT_TRUE(hasPlan(with.status)) << speed << ": " << toString(with.status) << " " << with.message;
+    EXPECT_LT(with.max_constraint_violation, 1e-5);
+    EXPECT_FALSE(alone.fallback_solver);
+    EXPECT_EQ(with.fallback_solver, alone.status == PlanStatus::kFailedNoFeasible) << speed;
+    if (with.fallback_solver) {
+      ++structured_failed;
+      EXPECT_GT(with.iterations, alone.iterations);  // both solves counted
+    }
+    std::printf("reference %.2f m/s into the wall: structured %s (%d iterations), with the fallback %s (%d)\n", speed,
+                toString(alone.status), alone.iterations, toString(with.status), with.iterations);
+  }
+  EXPECT_GT(structured_failed, 0) << "no case needs the fallback any more: pick a harder one";
+}

@@ -24,6 +24,7 @@ PlanRecord planRecord(double t, const local_planner::LocalPlan& plan, const esti
   rec.iterations = plan.iterations;
   rec.relaxed_nodes = plan.relaxed_nodes;
   rec.terminal_brake_reserve_m = plan.terminal_brake_reserve_m;
+  rec.fallback_solver = plan.fallback_solver;
   rec.plan_min_clearance_m = std::numeric_limits<double>::infinity();
   for (const auto& xk : plan.x) {
     rec.plan_min_clearance_m = std::min(rec.plan_min_clearance_m, world.clearance(xk.segment<3>(model::kPos)));

@@ -127,6 +127,7 @@ std::string toJson(const RunSummary& s, int indent) {
              ", \"plan_min_clearance_m\": " + num(p.plan_min_clearance_m) +
              ", \"relaxed_nodes\": " + std::to_string(p.relaxed_nodes) +
              ", \"terminal_brake_reserve_m\": " + num(p.terminal_brake_reserve_m) +
+             ", \"fallback_solver\": " + (p.fallback_solver ? "true" : "false") +
              "}";
   }
   plans += s.plans.empty() ? "]" : "\n" + in + "]";

@@ -38,6 +38,7 @@ solver:
                               # solves that run to their budget at an unreachable tolerance, which Ipopt does
   barrier: monotone            # structured only: monotone | adaptive
   threads: 1                  # structured only: 1 | 2
+  ipopt_fallback: true        # structured only
   max_iterations: 100000
   tolerance: 1.0e-30          # Ipopt tol
   constraint_tolerance: 1.0e-30

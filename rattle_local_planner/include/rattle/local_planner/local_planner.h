@@ -135,6 +135,9 @@ struct LocalPlan {
   /// follows the plan to its end and then this stop. 0 and zero: at rest at the last node.
   double stop_duration_s{0.0};
   Vec3 stop_force_world{Vec3::Zero()};
+  /// True when the structured solver failed without a feasible iterate and this is Ipopt's result
+  /// on the same problem (LocalPlannerSettings::ipopt_fallback); iterations count both solves.
+  bool fallback_solver{false};
 };
 
 struct WarmStart;
@@ -177,6 +180,7 @@ class LocalPlanner {
   model::MeasurementModel measurement_;
   std::unique_ptr<WarmStart> warm_;
   std::unique_ptr<IpoptSession> session_;            ///< settings.solver == kIpopt
+  std::unique_ptr<IpoptSession> fallback_;           ///< structured solver's fallback, made on first use
   std::unique_ptr<StructuredSession> structured_;    ///< settings.solver == kStructured
   std::atomic<bool> cancel_{false};
 };

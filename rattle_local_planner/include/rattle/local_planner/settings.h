@@ -111,6 +111,9 @@ struct LocalPlannerSettings {
   /// Jacobian and Hessian entries; the same iterates). Under a timing profile (budget_clock
   /// kThreadCpu) one thread: the profile emulates the computer from one thread's CPU time.
   int solver_threads{1};
+  /// Structured solver: when it ends without a feasible iterate (kFailedNoFeasible), solve the same
+  /// problem with Ipopt from the same start within what is left of the budget (LocalPlan::fallback_solver).
+  bool ipopt_fallback{true};
   bool exact_hessian{true};           ///< false: Ipopt limited-memory quasi-Newton (comparison only)
   bool warm_start{true};              ///< shift the previous solution and multipliers
   int print_level{0};

@@ -113,6 +113,7 @@ struct PlanRecord {
   int relaxed_nodes{0};
   /// LocalPlan::terminal_brake_reserve_m (m; null in JSON when braking is off or there are no obstacles).
   double terminal_brake_reserve_m{0.0};
+  bool fallback_solver{false};  ///< LocalPlan::fallback_solver
 };
 
 /// Per-run summary (the ROS demo's summary.json uses the same names, with runner "ros").
