@@ -258,7 +258,7 @@ PrimalDual initialGuess(const PlannerNlp& nlp, const WarmStart* warm, int shift,
   for (int k = 1; k <= N; ++k) {
     const Vec3 pk = start.w.segment<3>(nlp.blockIndex(k) + model::kPos);
     const Vec3 vk = start.w.segment<3>(nlp.blockIndex(k) + model::kVel);
-    const double rho = p.clearance_per_node.empty() ? p.clearance : p.clearance_per_node[static_cast<size_t>(k)];
+    const double rho = p.clearanceAt(k);
     for (int j = 0; j < nlp.numObstacles(); ++j) {
       Vec3 n = outwardNormal(obstacles[static_cast<size_t>(j)], pk);
       if (shift >= 0 && shift_directions) {

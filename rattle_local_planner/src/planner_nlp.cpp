@@ -177,10 +177,9 @@ void PlannerNlp::variableBounds(double* lo, double* hi) const {
       for (int i = 0; i < kNx; ++i) lo[b + i] = hi[b + i] = p_.x0(i);
       for (int i = 0; i < kNinfo; ++i) lo[b + kS + i] = hi[b + kS + i] = 0.0;
     } else {
-      const size_t kn = static_cast<size_t>(k);
       for (int i = 0; i < 3; ++i) {
-        lo[b + kPos + i] = p_.position_min_per_node.empty() ? p_.position_min(i) : p_.position_min_per_node[kn](i);
-        hi[b + kPos + i] = p_.position_max_per_node.empty() ? p_.position_max(i) : p_.position_max_per_node[kn](i);
+        lo[b + kPos + i] = p_.positionMinAt(k)(i);
+        hi[b + kPos + i] = p_.positionMaxAt(k)(i);
         lo[b + kVel + i] = -p_.velocity_max(i);
         hi[b + kVel + i] = p_.velocity_max(i);
         lo[b + kOmega + i] = -p_.omega_max(i);
@@ -210,7 +209,7 @@ void PlannerNlp::constraintBounds(double* lo, double* hi) const {
   const int rowF = forceRow(0);
   for (int r = rowO; r < rowF; r += 2) {
     const int k = 1 + (r - rowO) / (2 * nobs_);  // rows ordered as obstacleRow(k, j)
-    lo[r] = p_.clearance_per_node.empty() ? p_.clearance : p_.clearance_per_node[static_cast<size_t>(k)];
+    lo[r] = p_.clearanceAt(k);
     hi[r] = kInf;
     lo[r + 1] = -kInf;
     hi[r + 1] = 1.0;
@@ -229,9 +228,8 @@ void PlannerNlp::constraintBounds(double* lo, double* hi) const {
     }
   }
   if (numBoundBrakeRows() > 0) {
-    const size_t kN = static_cast<size_t>(p_.N);
-    const Vec3 r_min = p_.position_min_per_node.empty() ? p_.position_min : p_.position_min_per_node[kN];
-    const Vec3 r_max = p_.position_max_per_node.empty() ? p_.position_max : p_.position_max_per_node[kN];
+    const Vec3& r_min = p_.positionMinAt(p_.N);
+    const Vec3& r_max = p_.positionMaxAt(p_.N);
     for (int i = 0; i < 3; ++i) {
       const int r = boundBrakeRow() + 2 * i;
       lo[r] = -kInf;

@@ -67,16 +67,15 @@ double terminalBrakingReserve(const NlpProblem& p, const std::vector<model::Elli
   if (!(p.terminal_brake_accel > 0.0)) return worst;
   const Vec3 r = x_end.segment<3>(model::kPos);
   const Vec3 v = x_end.segment<3>(model::kVel);
-  const double rho = p.clearance_per_node.empty() ? p.clearance : p.clearance_per_node.back();
+  const double rho = p.clearanceAt(p.N);
   for (const auto& e : obstacles) {
     const double rate = outwardNormal(e, r).dot(v);
     const double depth = rate < 0.0 ? rate * rate / (2.0 * p.terminal_brake_accel) : 0.0;
     worst = std::min(worst, model::signedDistance(e, r) - rho - depth);
   }
   // The world bounds of node N, per axis and side (NlpProblem's braking rows for them).
-  const size_t kN = static_cast<size_t>(p.N);
-  const Vec3 r_min = p.position_min_per_node.empty() ? p.position_min : p.position_min_per_node[kN];
-  const Vec3 r_max = p.position_max_per_node.empty() ? p.position_max : p.position_max_per_node[kN];
+  const Vec3& r_min = p.positionMinAt(p.N);
+  const Vec3& r_max = p.positionMaxAt(p.N);
   const double two_a = 2.0 * p.terminal_brake_accel;
   for (int i = 0; i < 3; ++i) {
     const double out_hi = std::max(0.0, v(i)), out_lo = std::max(0.0, -v(i));

@@ -59,6 +59,16 @@ struct NlpProblem {
   /// Optional per-node position bounds, k = 0..N (N + 1 entries each, entry 0 unused): replace
   /// position_min / position_max at node k. Empty: the constant bounds.
   std::vector<Vec3> position_min_per_node, position_max_per_node;
+  /// Node k's clearance and position bounds: the per-node entry when given, else the constant.
+  double clearanceAt(int k) const {
+    return clearance_per_node.empty() ? clearance : clearance_per_node[static_cast<size_t>(k)];
+  }
+  const Vec3& positionMinAt(int k) const {
+    return position_min_per_node.empty() ? position_min : position_min_per_node[static_cast<size_t>(k)];
+  }
+  const Vec3& positionMaxAt(int k) const {
+    return position_max_per_node.empty() ? position_max : position_max_per_node[static_cast<size_t>(k)];
+  }
   double support_epsilon{1e-3};
   /// Terminal braking (m/s^2; 0: off). When > 0, node N's separation row of obstacle j also
   /// subtracts the depth that braking at this deceleration needs to stop the approach along the
